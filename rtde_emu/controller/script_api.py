@@ -316,16 +316,14 @@ class ScriptApi(DevicesMixin, TrackingMixin):
         v: float,
         t: float,
         r: float,
-        *,
-        fit: bool = False,
     ) -> MotionHandle:
         c = self._c
         if r > 0.0 or self._blending():
-            return self._blend("movel", target, is_pose, a, v, t, r, fit=fit)
+            return self._blend("movel", target, is_pose, a, v, t, r)
         pose = target if is_pose else list(kin.fk_tcp(c.model, target, c._tcp))
         _check_vector(np.asarray(pose), "movel")
         try:
-            motion = plan_movel(c.model, c._target_q, pose, a, v, t, tcp=c._tcp, fit=fit)
+            motion = plan_movel(c.model, c._target_q, pose, a, v, t, tcp=c._tcp)
         except MotionError as exc:
             return self._refuse_linear(str(exc))
         except ValueError as exc:
@@ -391,15 +389,11 @@ class ScriptApi(DevicesMixin, TrackingMixin):
         v: float,
         t: float,
         r: float,
-        *,
-        fit: bool = False,
     ) -> MotionHandle:
         c = self._c
         _check_vector(np.asarray(target, dtype=float), kind)
         try:
-            spec = MoveSpec(
-                kind=kind, target=tuple(target), is_pose=is_pose, a=a, v=v, t=t, r=r, fit=fit
-            )
+            spec = MoveSpec(kind=kind, target=tuple(target), is_pose=is_pose, a=a, v=v, t=t, r=r)
             seq = c._motion
             if self._blending():
                 assert isinstance(seq, SequenceMotion)

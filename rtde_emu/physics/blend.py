@@ -101,7 +101,6 @@ class MoveSpec:
     v: float
     t: float = 0.0
     r: float = 0.0
-    fit: bool = False  # slowed until the joints can make it (optimovel), not refused
 
     def __post_init__(self) -> None:
         if self.kind not in MOVE_KINDS:
@@ -404,9 +403,7 @@ def _plan_piece(model: RobotModel, q: Vec, spec: MoveSpec, tcp_t: tuple[float, .
         q_end = np.asarray(goal, dtype=np.float64)
     else:
         pose = spec.target if spec.is_pose else fk_tcp(model, spec.target, tcp_t)
-        lin = plan_movel(
-            model, q, pose, spec.a, spec.v, spec.t, tcp_t, what=spec.kind, fit=spec.fit
-        )
+        lin = plan_movel(model, q, pose, spec.a, spec.v, spec.t, tcp_t, what=spec.kind)
         motion = lin
         q_end = lin.sample(lin.duration)[0] if lin._q_end is None else lin._q_end.copy()
     p_end = fk_flange(model, q_end) @ tcp_m

@@ -35,9 +35,14 @@ second-order, i.e. trapezoidal / triangular velocity profiles, exactly UR's move
 * **Limits** (UR3e: +-2 pi on every joint but the unlimited wrist 3; 180 deg/s on base,
   shoulder and elbow, 360 deg/s on the wrists). movej refuses a goal outside the position
   limits (its straight joint path then stays inside) and slows to the speed limits, as before.
-  movel (and movep, movec) is not slowed: a path whose IK needs a joint faster than ``qd_max``
-  at the planned path speed is refused before it starts, as the real arm protective-stops on
-  the joint speed limit rather than leave its programmed TCP speed. A path whose IK branch
+  movel (and movep, movec) keeps its path but not always its speed: where the IK needs a joint
+  faster than its safety limit at the planned path speed, the whole move is slowed uniformly
+  until every joint fits, as the controller's trajectory limiter scales a move down rather
+  than break a joint speed limit (URSim runs UR's client-library suite on a UR20, whose
+  shoulder needs 2.6 rad/s at 2.5 m/s there, above its 2.3 rad/s limit). Choice: the slowing
+  is done once, when the move is planned; the real limiter scales on the fly, so only the
+  local shape of the speed profile differs. Next to a singularity the speed needed is
+  unbounded and the move is refused instead (C204A7). A path whose IK branch
   would carry a limited joint past +-2 pi is refused with the joint-limit text (the nearest
   in-range solution would be a jump). Errors end with UR's controller texts: C150 "Position
   close to joint limits", C191A2 "Joint speed limit violated", C204A7 "Robot approaching
@@ -873,7 +878,6 @@ def plan_movel(
     tcp: Sequence[float] = (0, 0, 0, 0, 0, 0),
     *,
     what: str = "movel",
-    fit: bool = False,
 ) -> LinearMotion:
     """movel(pose, a, v, t): straight TCP line in the base frame; see the module docstring.
 
@@ -903,10 +907,10 @@ def plan_movel(
     v_lim = v if v > 0.0 else 1.0
     length, v_p, a_p, unit = _linear_limits(d, th, a_lim, v_lim)
     n = int(min(64, max(8, math.ceil(d / 0.01 + th / 0.05))))
-    # A time the joints cannot make is stretched until they can, as the controller's speed
-    # scaling slows such a move (UR's client library: "Unfeasible time constraints should
-    # simply result in speed scaling slowing down the robot"); without a time the move is
-    # refused instead (the module docstring).
+    # A time or a speed the joints cannot make is stretched until they can, as the
+    # controller's trajectory limiter slows such a move (UR's client library: "Unfeasible
+    # time constraints should simply result in speed scaling slowing down the robot"); see
+    # the module docstring.
     for _ in range(4):
         if t > 0.0:
             v_p, a_p = _trapezoid_for_duration(length, t, a_p if a > 0.0 else 0.0)
@@ -924,11 +928,9 @@ def plan_movel(
         except JointSpeedError as exc:
             if t > 0.0:
                 t *= exc.ratio * 1.02
-            elif fit:  # optimovel: the speeds are a share of what the joints allow
+            else:
                 k = exc.ratio * 1.02
                 v_p, a_p = v_p / k, a_p / (k * k)
-            else:
-                raise
     raise MotionError(f"{what}: the path cannot be timed within the joint speed limits")
 
 

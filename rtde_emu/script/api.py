@@ -71,12 +71,9 @@ class RobotApi(Protocol):
         v: float,
         t: float,
         r: float,
-        *,
-        fit: bool = False,
     ) -> MotionHandle:
-        """Move linearly in tool space to ``target`` (a joint list means: FK first).
-
-        ``fit``: slow the move until the joints can make it (optimovel) instead of refusing it."""
+        """Move linearly in tool space to ``target`` (a joint list means: FK first); a move
+        the joints cannot make at ``v`` is slowed until they can."""
         ...
 
     def movep(

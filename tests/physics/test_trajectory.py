@@ -315,14 +315,20 @@ def test_movel_jump_while_moving_raises_and_keeps_the_last_good_setpoint() -> No
     assert np.max(np.abs(motion.q - last)) == 0.0
 
 
-def test_movel_that_needs_a_joint_beyond_its_speed_limit_is_refused() -> None:
-    # A fast turn about the tool axis: wrist 3 would exceed 360 deg/s.
+def test_movel_that_needs_a_joint_beyond_its_speed_limit_is_slowed_on_its_path() -> None:
+    from rtde_emu.physics.trajectory import safety_speed_limits
+
+    # A fast turn about the tool axis: wrist 3 would exceed its limit at v = 2 (8 rad/s).
     goal = fk_flange(UR3E, HOME)
     goal[:3, :3] = goal[:3, :3] @ pose_to_matrix((0, 0, 0, 0, 0, 1.5))[:3, :3]
-    with pytest.raises(MotionError, match="Wrist 3 would need .* limit.*Joint speed limit"):
-        plan_movel(UR3E, HOME, matrix_to_pose(goal), 30.0, 2.0)
-    # the same turn at a speed the wrist can follow runs
-    assert plan_movel(UR3E, HOME, matrix_to_pose(goal), 1.2, 0.25).duration > 0.0
+    fast = plan_movel(UR3E, HOME, matrix_to_pose(goal), 30.0, 2.0)
+    qd = np.array([fast.sample(t)[1] for t in np.arange(0.0, fast.duration, DT)])
+    assert np.max(np.abs(qd[:, 5])) <= safety_speed_limits(UR3E)[5] * (1.0 + 1e-3)
+    # slower than asked (1.5 rad at 8 rad/s would take ~0.19 s) ...
+    assert fast.duration > 1.5 / (4.0 * 2.0) * 1.1
+    # ... and on the same path, to the same goal
+    end = fk_flange(UR3E, fast.sample(fast.duration)[0])
+    assert np.allclose(end, goal, atol=1e-6)
 
 
 def test_movel_that_leaves_the_joint_limits_is_refused() -> None:
@@ -364,18 +370,16 @@ def test_invalid_arguments_are_rejected() -> None:
         plan_movel(UR3E, HOME, fk_tcp(UR3E, HOME), a=1.2, v=-0.1)
 
 
-def test_a_linear_move_too_fast_for_the_joints_is_refused_unless_timed_or_optimove() -> None:
+def test_a_linear_move_too_fast_for_the_joints_is_slowed_timed_or_not() -> None:
     from rtde_emu.physics import kinematics as kin
-    from rtde_emu.physics.trajectory import JointSpeedError, safety_speed_limits
+    from rtde_emu.physics.trajectory import safety_speed_limits
 
     q0 = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
     pose = list(kin.fk_tcp(UR3E, q0))
     goal = [pose[0] + 0.25, pose[1] - 0.1, pose[2], *pose[3:]]
-    with pytest.raises(JointSpeedError, match="C191A2"):
-        plan_movel(UR3E, q0, goal, 20.0, 3.0)  # movel: refused, nothing moved
     limits = safety_speed_limits(UR3E)
     for motion in (
-        plan_movel(UR3E, q0, goal, 20.0, 3.0, fit=True),  # optimovel: slowed to fit
+        plan_movel(UR3E, q0, goal, 20.0, 3.0),  # slowed to fit
         plan_movel(UR3E, q0, goal, 20.0, 3.0, t=0.05),  # an unfeasible time: stretched
     ):
         qd = np.array([motion.sample(t)[1] for t in np.arange(0.0, motion.duration, 0.002)])

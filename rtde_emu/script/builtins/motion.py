@@ -96,9 +96,8 @@ def _optimovel(api: RobotApi, a: Args) -> Generator[None, None, None]:
     target, is_pose = motion_target(a[0])
     acc = _fraction(a[1], "a") * OPTIMOVE_TOOL_MAX[0]
     vel = _fraction(a[2], "v") * OPTIMOVE_TOOL_MAX[1]
-    # OptiMove respects the joint limits: a path the joints cannot make at these speeds is
-    # slowed until they can (movel would refuse it)
-    yield from wait_motion(api.movel(target, is_pose, acc, vel, 0.0, to_float(a[3], "r"), fit=True))
+    # a path the joints cannot make at these speeds is slowed until they can, as for movel
+    yield from wait_motion(api.movel(target, is_pose, acc, vel, 0.0, to_float(a[3], "r")))
 
 
 def _stopj(api: RobotApi, a: Args) -> Generator[None, None, None]:
