@@ -512,10 +512,7 @@ class Controller:
         self._regs.reset()
         self._gripper.reset()
         self._api.reset()
-        self._api.gravity = start.gravity
-        self._tcp = start.tcp
-        self._payload = start.payload
-        self._payload_cog = start.payload_cog
+        self._apply_installation()
         self.tool_voltage = start.tool_voltage
         self._target_q = np.array(start.q, dtype=float)
         self._target_qd = _ZERO6
@@ -525,6 +522,20 @@ class Controller:
         self._collisions.check(self.plant.arm_collisions(), armed=False)  # boot contacts
         self._jumped = True
         self._publish(MessageKind.TEXT, "Robot reset to its start state (emulator)")
+
+    def _apply_installation(self) -> None:
+        # The installation's TCP, payload and mounting (gravity). PolyScope's translation of a
+        # program begins with them (set_tcp, set_payload, set_gravity), so every program played
+        # from the programs folder starts with these, whatever an earlier script set; a script
+        # sent to 30001-30003 has no such header and keeps what the last one set, as on the
+        # controller. Choice: the installation is the one the robot booted with
+        # (--installation, else the scene's); the dashboard's `load installation` does not
+        # replace it here.
+        start = self.start
+        self._api.gravity = start.gravity
+        self._tcp = start.tcp
+        self._payload = start.payload
+        self._payload_cog = start.payload_cog
 
     @property
     def script_cycle_ticks(self) -> int:
@@ -576,6 +587,7 @@ class Controller:
                 result.set_result(False)
                 return
             if loaded.program is not None:
+                self._apply_installation()
                 self._start_program(loaded.program)
                 result.set_result(self._interp is not None)
                 return
@@ -615,6 +627,7 @@ class Controller:
             ):
                 result.set_result(self._interp is not None)
                 return
+            self._apply_installation()
             self._start_program(program)
             result.set_result(self._interp is not None)
 
