@@ -195,14 +195,34 @@ class ForceControl:
         w = np.array(plant.tcp_wrench(), dtype=float)
         if self._has_tool:
             mass, com, g, p_site, fl = plant.tool_gravity()  # type: ignore[attr-defined]
-            r, o = fl[:3, :3], fl[:3, 3]
-            f_real = mass * g
-            f_decl = c._payload * g
-            c_decl = r @ np.asarray(c._payload_cog, dtype=float) + o
-            w[:3] += f_real - f_decl
-            w[3:] += np.cross(com - p_site, f_real) - np.cross(c_decl - p_site, f_decl)
-            p_user = r @ np.asarray(c._tcp[:3], dtype=float) + o
-            w[3:] += np.cross(p_site - p_user, w[:3])  # torques about the TCP set_tcp set
+            # in floats: this runs every tick, and numpy's cross costs ~10 us a call here
+            (r0, r1, r2), o = fl[:3, :3].tolist(), fl[:3, 3].tolist()
+            gx, gy, gz = g.tolist()
+            sx, sy, sz = p_site.tolist()
+            m_decl = float(c._payload)
+            frx, fry, frz = mass * gx, mass * gy, mass * gz  # the real tool's weight
+            fdx, fdy, fdz = m_decl * gx, m_decl * gy, m_decl * gz  # the declared payload's
+            cx, cy, cz = (float(v) for v in c._payload_cog)
+            tx, ty, tz = (float(v) for v in c._tcp[:3])
+            # lever arms from the tool's site: the real centre of mass, the declared one
+            ax, ay, az = (float(v) for v in com)
+            ax, ay, az = ax - sx, ay - sy, az - sz
+            bx = r0[0] * cx + r0[1] * cy + r0[2] * cz + o[0] - sx
+            by = r1[0] * cx + r1[1] * cy + r1[2] * cz + o[1] - sy
+            bz = r2[0] * cx + r2[1] * cy + r2[2] * cz + o[2] - sz
+            fx, fy, fz, mx, my, mz = w.tolist()
+            fx, fy, fz = fx + frx - fdx, fy + fry - fdy, fz + frz - fdz
+            mx += (ay * frz - az * fry) - (by * fdz - bz * fdy)
+            my += (az * frx - ax * frz) - (bz * fdx - bx * fdz)
+            mz += (ax * fry - ay * frx) - (bx * fdy - by * fdx)
+            # torques about the TCP set_tcp set: + (p_site - p_user) x f
+            ux = sx - (r0[0] * tx + r0[1] * ty + r0[2] * tz + o[0])
+            uy = sy - (r1[0] * tx + r1[1] * ty + r1[2] * tz + o[1])
+            uz = sz - (r2[0] * tx + r2[1] * ty + r2[2] * tz + o[2])
+            mx += uy * fz - uz * fy
+            my += uz * fx - ux * fz
+            mz += ux * fy - uy * fx
+            w = np.array((fx, fy, fz, mx, my, mz))
         self._sensor_memo = (joints, inputs, w)
         return w
 
