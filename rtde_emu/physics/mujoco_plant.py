@@ -227,6 +227,13 @@ class MujocoPlant:
         self._tool_roots = [
             b for b in range(1, model.nbody) if int(model.body_parentid[b]) == flange_body
         ]
+        # the tool's mass and each root body's share of it: constants of the model
+        self._tool_mass = float(sum(model.body_subtreemass[b] for b in self._tool_roots))
+        self._tool_weights = (
+            np.array([model.body_subtreemass[b] for b in self._tool_roots]) / self._tool_mass
+            if self._tool_mass > 0.0
+            else np.zeros(len(self._tool_roots))
+        )
         self._push_body = int(model.site_bodyid[self._site_tcp])
         self._push: Vector | None = None  # (F, T) in the world frame, at the site tcp
         self._tau_cmd: Vector | None = None  # torque drive for the next tick
@@ -700,18 +707,19 @@ class MujocoPlant:
         if hit is not None and hit[0] == self._generation:
             return hit[1]  # type: ignore[return-value]
         d, s = self._d, self._site_base
-        r, o = d.site_xmat[s].reshape(3, 3), d.site_xpos[s]
-        mass = 0.0
-        mom = np.zeros(3)
-        for b in self._tool_roots:
-            mb = float(self._m.body_subtreemass[b])
-            mass += mb
-            mom += mb * d.subtree_com[b]
-        com = r.T @ (mom / mass - o) if mass > 0.0 else np.zeros(3)
+        rt, o = d.site_xmat[s].reshape(3, 3).T, d.site_xpos[s]
+        mass = self._tool_mass
+        roots = self._tool_roots
+        if mass <= 0.0:
+            com = np.zeros(3)
+        elif len(roots) == 1:
+            com = rt @ (d.subtree_com[roots[0]] - o)
+        else:
+            com = rt @ (self._tool_weights @ d.subtree_com[roots] - o)
         fl = np.eye(4)
-        fl[:3, :3] = r.T @ d.site_xmat[self._site_tool0].reshape(3, 3)
-        fl[:3, 3] = r.T @ (d.site_xpos[self._site_tool0] - o)
-        value = (mass, com, r.T @ self._m.opt.gravity, r.T @ (d.site_xpos[self._site_tcp] - o), fl)
+        fl[:3, :3] = rt @ d.site_xmat[self._site_tool0].reshape(3, 3)
+        fl[:3, 3] = rt @ (d.site_xpos[self._site_tool0] - o)
+        value = (mass, com, rt @ self._m.opt.gravity, rt @ (d.site_xpos[self._site_tcp] - o), fl)
         self._cache["tool"] = (self._generation, value)
         return value
 
