@@ -341,7 +341,7 @@ def test_subprograms_and_a_thread(tmp_path: Path) -> None:
 def test_a_played_program_starts_with_the_installations_tcp_and_payload(tmp_path: Path) -> None:
     # PolyScope's translation of a program begins with the installation's set_tcp and
     # set_payload; a TCP a script sent earlier is gone when a program from the folder plays
-    write(tmp_path, "p.urp", program(script('textmsg(to_str(get_tcp_offset()))')))
+    write(tmp_path, "p.urp", program(script("textmsg(to_str(get_tcp_offset()))")))
     c = controller(tmp_path)
     stray = "set_tcp(p[0.1, 0.2, 0.3, 0.4, 0.5, 0.6])\nset_payload(2.5, [0, 0, 0.1])\n"
     assert c.load_script(stray) is not None
@@ -355,7 +355,7 @@ def test_a_played_program_starts_with_the_installations_tcp_and_payload(tmp_path
     # a script sent to the robot has no such header: it keeps the TCP the last one set
     assert c.load_script(stray) is not None
     c.run_for(0.1)
-    assert c.load_script('textmsg(to_str(get_tcp_offset()))\n') is not None
+    assert c.load_script("textmsg(to_str(get_tcp_offset()))\n") is not None
     c.run_for(0.1)
     assert c.snapshot().tcp_offset == pytest.approx([0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
 
