@@ -7,10 +7,10 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 ARGS   ?=
 PYTEST_ARGS ?=
-# one process by default (~14 min on a 2-core machine): on two workers (PYTEST_JOBS=2) the
-# suite takes ~8.5 min, but its end-to-end tests then share the cores with a second worker's
-# robots and a client's own timeouts (ur_rtde's 5 s script start, urx's 0.5 s reads) can fire
-PYTEST_JOBS ?= 0
+# two workers; every test that runs a robot or works in real time goes to one of them, one
+# at a time (tests/conftest.py, --dist loadgroup), the in-process tests to both.
+# PYTEST_JOBS=0: one process
+PYTEST_JOBS ?= 2
 
 .PHONY: run test bench clean system-deps container-check
 
@@ -43,7 +43,7 @@ run: $(STAMP)
 test: $(STAMP) system-deps
 	$(BIN)/ruff check rtde_emu tests bench tools examples
 	$(BIN)/ruff format --check rtde_emu tests bench examples
-	$(BIN)/python -m pytest -n $(PYTEST_JOBS) $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -n $(PYTEST_JOBS) --dist loadgroup $(PYTEST_ARGS)
 
 bench: $(STAMP)
 	$(BIN)/python bench/rtde_timing.py

@@ -82,12 +82,14 @@ def test_many_programs_then_a_close_without_reading_are_all_answered(
     robot: Emulator, port: int
 ) -> None:
     # 120 broken programs (~360 KB) at once, then a close with the robot's stream unread: the
-    # close is a reset, and what the client's kernel had not sent yet would be gone with it
+    # close is a reset, and what the client's kernel had not sent yet would be gone with it.
+    # Each program's bulk is one long comment: the bytes in flight are what matters here, and
+    # a comment costs the compiler nothing (370 statements each took the suite 30 s a port)
     listener = PrimaryListener(robot.host)
     try:
         listener.poll(0.2)
         listener.messages.clear()
-        body = "".join("  x = 1\n" for _ in range(370))
+        body = "  # " + "x" * 2960 + "\n"
         programs = "".join(f"def many_{k}():\n{body}  movej(\nend\n" for k in range(120))
         with socket.create_connection((robot.host, port), timeout=10) as s:
             time.sleep(0.15)  # the stream has begun
@@ -183,22 +185,36 @@ def test_a_script_sent_to_a_full_realtime_port_still_runs(robot: Emulator) -> No
             s.close()
 
 
+# Dashboard commands in the flood (~2 s of the server's work alone, ~15 s on a loaded machine)
+FLOOD = 20_000
+
+
 def test_a_dashboard_flood_does_not_keep_another_client_waiting(robot: Emulator) -> None:
     flood = socket.create_connection((robot.host, 29999), timeout=10)
     try:
         flood.recv(100)
-        flood.sendall(b"bogus\n" * 50_000)  # the replies are not read for now
+        flood.sendall(b"bogus\n" * FLOOD)  # the replies (~620 KB) are not read for now
         t = time.monotonic()
         assert robot.dashboard("robotmode", timeout=10) == "Robotmode: RUNNING"
         waited = time.monotonic() - t
         assert waited < 5.0, f"another dashboard client waited {waited:.2f} s"
+        # the other client was answered while the flood was still being served: at that
+        # moment not every reply to the flood can have been sent (a server that served the
+        # flood first, or blocked on its unread replies, fails one of these two checks)
         got = b""
+        flood.setblocking(False)
+        try:
+            while chunk := flood.recv(1 << 20):
+                got += chunk
+        except BlockingIOError:
+            pass
+        assert got.count(b"\n") < FLOOD, "the whole flood was answered before the other client"
         flood.settimeout(30)
-        while got.count(b"\n") < 50_000:
+        while got.count(b"\n") < FLOOD:
             chunk = flood.recv(1 << 20)
             assert chunk, "the flooding client lost its connection"
             got += chunk
-        assert got.count(b"could not understand: 'bogus'\n") == 50_000
+        assert got.count(b"could not understand: 'bogus'\n") == FLOOD
     finally:
         flood.close()
 
