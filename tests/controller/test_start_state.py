@@ -108,7 +108,7 @@ def test_mounting_gravity_floor_and_ceiling() -> None:
     ("data", "why"),
     [
         (b"PK\x03\x04 a zip", "neither gzip nor XML"),
-        (gzip.compress(E_SERIES)[:40], "truncated gzip"),
+        (gzip.compress(E_SERIES, mtime=0)[:40], "truncated gzip"),
         (b"<Installation><TCPSettings>", "not well-formed XML"),
         (b"<Program/>", "root element is <Program>"),
         (b'<!DOCTYPE x [<!ENTITY a "b">]><Installation/>', "DOCTYPE"),
