@@ -154,6 +154,7 @@ class ForceControl:
         self.damping = 0.005
         self.gain_scaling = 1.0
         self.zero = np.zeros(6)
+        self._zeroed = False  # zero is not all zeros (a Python flag: checked every tick)
         self._torque: tuple[np.ndarray, bool] | None = None  # commanded for this tick
         self.torque_active = False
         self._q_set: np.ndarray | None = None
@@ -229,12 +230,13 @@ class ForceControl:
     def wrench(self) -> np.ndarray:
         """What ``actual_TCP_force`` reports: the sensor's reading after ``zero_ftsensor``."""
         w = self.raw_wrench()
-        if self.zero.any():
+        if self._zeroed:
             return w - self.zero
         return w
 
     def zero_sensor(self) -> None:
         self.zero = np.array(self.raw_wrench())
+        self._zeroed = bool(self.zero.any())
 
     def external_joint_torques(self, base: np.ndarray) -> np.ndarray:
         """``get_joint_torques()``: the contacts' joint torques (``base``) plus the push and
