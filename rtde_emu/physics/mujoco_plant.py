@@ -671,14 +671,16 @@ class MujocoPlant:
     def _tcp_wrench(self) -> Vector:
         m, d = self._m, self._d
         out = np.zeros(6)
-        if self._push is not None:
+        pushed = self._push is not None
+        if pushed:
             out += self._push
         ncon = d.ncon
         if ncon == 0:
-            return self._to_base(out)
+            return self._to_base(out) if pushed else out  # zero in any frame
         tool = self._tool_geom
         if all(tool[g1] == tool[g2] for g1, g2 in d.contact.geom[:ncon].tolist()):
-            return self._to_base(out)  # no contact between the tool and anything else
+            # no contact between the tool and anything else
+            return self._to_base(out) if pushed else out
         tcp = d.site_xpos[self._site_tcp]
         # the tool's contacts, all at once: one mj_contactForce each, the rest vectorised
         geoms = d.contact.geom[:ncon]
