@@ -675,11 +675,9 @@ class MujocoPlant:
         if pushed:
             out += self._push
         ncon = d.ncon
-        if ncon == 0:
-            return self._to_base(out) if pushed else out  # zero in any frame
         tool = self._tool_geom
-        if all(tool[g1] == tool[g2] for g1, g2 in d.contact.geom[:ncon].tolist()):
-            # no contact between the tool and anything else
+        if ncon == 0 or all(tool[g1] == tool[g2] for g1, g2 in d.contact.geom[:ncon].tolist()):
+            # no contact between the tool and anything else: the push only (zero in any frame)
             return self._to_base(out) if pushed else out
         tcp = d.site_xpos[self._site_tcp]
         # the tool's contacts, all at once: one mj_contactForce each, the rest vectorised
@@ -711,13 +709,11 @@ class MujocoPlant:
         d, s = self._d, self._site_base
         rt, o = d.site_xmat[s].reshape(3, 3).T, d.site_xpos[s]
         mass = self._tool_mass
-        roots = self._tool_roots
-        if mass <= 0.0:
-            com = np.zeros(3)
-        elif len(roots) == 1:
-            com = rt @ (d.subtree_com[roots[0]] - o)
-        else:
-            com = rt @ (self._tool_weights @ d.subtree_com[roots] - o)
+        com = (
+            rt @ (self._tool_weights @ d.subtree_com[self._tool_roots] - o)
+            if mass > 0.0
+            else np.zeros(3)
+        )
         fl = np.eye(4)
         fl[:3, :3] = rt @ d.site_xmat[self._site_tool0].reshape(3, 3)
         fl[:3, 3] = rt @ (d.site_xpos[self._site_tool0] - o)

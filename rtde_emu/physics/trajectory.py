@@ -827,15 +827,13 @@ def _path_check(
             # although the path itself stays on its own (a folded big arm's wrist turning
             # quickly): follow it in finer steps before calling it a jump
             q_fine = _follow_finely(model, motion, q, length * (i - 1) / n, s, tcp)
-            if q_fine is not None:
-                q_new = q_fine
-                jump = np.abs(q_new - q) * 0.0
-        if float(np.max(jump)) > _MAX_SAMPLE_JUMP:
-            out = beyond_limits(model, motion.pose_matrix(s), q, tcp)
-            if out is not None:
-                raise _limit_error(what, out, pct)
-            j = int(np.argmax(jump))
-            raise jump_error(model, what, j, float(jump[j]), q_new, pct)
+            if q_fine is None:
+                out = beyond_limits(model, motion.pose_matrix(s), q, tcp)
+                if out is not None:
+                    raise _limit_error(what, out, pct)
+                j = int(np.argmax(jump))
+                raise jump_error(model, what, j, float(jump[j]), q_new, pct)
+            q_new = q_fine
         q = q_new
         s_mid = length * (i - 0.5) / n
         sd = _profile_speed(s_mid, length, v_path, a_path)
