@@ -12,12 +12,11 @@ import sys
 import tomllib
 from pathlib import Path
 
-from rtde_emu import __version__
+from rtde_emu import __version__, versions
 from rtde_emu.app import run, run_cell
 from rtde_emu.config import DEFAULT_SCENE, Config, Ports, builtin_scenes, scene_path
 from rtde_emu.physics.robots import MODELS, robot_model
 from rtde_emu.physics.scene import CellArm
-from rtde_emu.protocol import versions
 from rtde_emu.server.tools import ToolOptions
 from rtde_emu.state import SOFTWARE_VERSION
 
@@ -217,7 +216,7 @@ def _endpoint(text: str) -> tuple[str, int]:
 
 
 def _version(text: str) -> tuple[int, int, int, int]:
-    """``3.14.3``, ``5.11.0``, ``10.11.0`` or with a build ``5.11.0.0`` (protocol/versions.py)."""
+    """``3.14.3``, ``5.11.0``, ``10.11.0`` or with a build ``5.11.0.0`` (versions.py)."""
     try:
         return versions.parse_version(text)
     except versions.VersionError as exc:

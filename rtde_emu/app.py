@@ -21,7 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from rtde_emu import __version__
+from rtde_emu import __version__, versions
 from rtde_emu.config import Config
 from rtde_emu.controller.cell import Cell
 from rtde_emu.controller.controller import HOME_Q, Controller
@@ -31,7 +31,6 @@ from rtde_emu.physics.cell import CellWorld
 from rtde_emu.physics.plant import Plant
 from rtde_emu.physics.robots import robot_model
 from rtde_emu.physics.scene import CellArm, cell_spec
-from rtde_emu.protocol import versions
 from rtde_emu.script import compile_script
 from rtde_emu.server import logsummary
 from rtde_emu.server.base import CellMember, Hub, PortInUse, listen
@@ -101,7 +100,7 @@ def build_controller(config: Config, plant: Plant) -> Controller:
         programs_dir=config.programs_dir,
         start=start,
     )
-    # the software version, and with it the generation (protocol/versions.py); refused if the
+    # the software version, and with it the generation (versions.py); refused if the
     # arm cannot run it (a CB3 arm on 5.x, an e-series arm on 3.x)
     controller.software_version = software_version(config)
     controller.script_host = config.host  # where the program's "127.0.0.1" sockets go

@@ -70,7 +70,7 @@ class Config:
     external_control: tuple[str, int] = ("127.0.0.1", 50002)
     urx_compat: bool = False  # 46-byte RobotModeData on 30001/30002 for python-urx 0.11
     physics: str = "mujoco"  # or "kinematic": ideal tracking without MuJoCo
-    # None: the arm's default (protocol/versions.py: 5.23.0 e-series, 3.15.8 CB3)
+    # None: the arm's default (versions.py: 5.23.0 e-series, 3.15.8 CB3)
     polyscope_version: tuple[int, int, int, int] | None = None
     modbus_port: int = 502  # where URScript's modbus_* signals reach their units (loopback)
     realtime_priority: bool = True  # ask the OS to run the tick thread first (controller/runner)

@@ -16,6 +16,7 @@ RANK = {
     "state": 0,
     "config": 0,
     "geometry": 0,
+    "versions": 0,
     "protocol": 1,
     "script": 1,
     "physics": 1,

@@ -63,7 +63,6 @@ from rtde_emu.controller.world import (
 from rtde_emu.physics.plant import Plant
 from rtde_emu.physics.robots import UR3E, RobotModel
 from rtde_emu.physics.trajectory import MotionError, plan_stop
-from rtde_emu.protocol.versions import controller_hz
 from rtde_emu.script import (
     RUNTIME_TOO_MUCH_BEHIND,
     Interpreter,
@@ -83,6 +82,7 @@ from rtde_emu.state import (
     RuntimeState,
     SafetyMode,
 )
+from rtde_emu.versions import controller_hz
 
 T = TypeVar("T")
 
@@ -273,7 +273,7 @@ class Controller:
         (which is also published as a runtime exception message).
         """
         try:
-            program = compile_cached(text)  # controller/programs.py: drivers resend the same text
+            program = compile_cached(text, self.software_version)  # drivers resend the same text
         except ScriptSyntaxError as exc:
             return self.refuse_script(exc.message, exc.line, exc.column)
         # Built here too: an interpreter analyses the whole program first (70 ms for a
@@ -552,7 +552,7 @@ class Controller:
 
         Raises (through the future or at once): ProgramNotFound, ProgramInvalid.
         """
-        loaded = self.programs.load(name)
+        loaded = self.programs.load(name, self.software_version)
 
         def run() -> LoadedProgram:
             self._retire(self._loaded)
@@ -607,7 +607,9 @@ class Controller:
         # worker thread: blocking socket IO and compiling, never in the tick
         host, port = self.external_control
         try:
-            program = self.programs.complete(loaded, request_program(host, port))
+            program = self.programs.complete(
+                loaded, request_program(host, port), self.software_version
+            )
         except ProgramInvalid as exc:
             err = str(exc)
 

@@ -40,6 +40,7 @@ from rtde_emu.script.urp import (
     splice_external_control,
     translate,
 )
+from rtde_emu.versions import Version
 
 ROBOT_FOLDERS = ("/ursim/programs", "/programs")
 """Absolute folders that clients written for URSim or a robot use for the programs folder."""
@@ -135,8 +136,8 @@ class ProgramStore:
             raise FileNotFoundError(f"no such file in the programs folder: {name}") from None
         return _read(path).decode("utf-8")
 
-    def load(self, name: str) -> LoadedProgram:
-        """Resolve, translate and compile ``name``.
+    def load(self, name: str, version: Version | None = None) -> LoadedProgram:
+        """Resolve, translate and compile ``name`` for software ``version``.
 
         Raises:
             ProgramNotFound: see :meth:`resolve`.
@@ -153,15 +154,15 @@ class ProgramStore:
                 urp = translate(data, read_script=self._read_script_file)
                 if urp.external_control:
                     return LoadedProgram(name=shown, path=path, file=file, program=None, urp=urp)
-                program = _compile(urp.script)
+                program = _compile(urp.script, version)
                 return LoadedProgram(name=shown, path=path, file=file, program=program, urp=urp)
-            program = _compile(data.decode("utf-8"))
+            program = _compile(data.decode("utf-8"), version)
         except (OSError, UnicodeDecodeError, ScriptSyntaxError, UrpError) as exc:
             raise ProgramInvalid(_reason(exc)) from exc
         return LoadedProgram(name=shown, path=path, file=file, program=program)
 
     @staticmethod
-    def complete(loaded: LoadedProgram, received: str) -> Program:
+    def complete(loaded: LoadedProgram, received: str, version: Version | None = None) -> Program:
         """Splice the External Control script ``received`` into ``loaded`` and compile it.
 
         Raises:
@@ -169,7 +170,7 @@ class ProgramStore:
         """
         assert loaded.urp is not None
         try:
-            return _compile(splice_external_control(loaded.urp, received))
+            return _compile(splice_external_control(loaded.urp, received), version)
         except ScriptSyntaxError as exc:
             raise ProgramInvalid(_reason(exc)) from exc
 
@@ -181,7 +182,7 @@ def _read(path: Path) -> bytes:
 
 
 @functools.lru_cache(maxsize=16)
-def compile_cached(text: str) -> Program:
+def compile_cached(text: str, version: Version | None = None) -> Program:
     """:func:`compile_script`, remembering the last programs compiled.
 
     Drivers send the same large program again and again (UR's client library resends its
@@ -189,11 +190,11 @@ def compile_cached(text: str) -> Program:
     it on every play); compiling it takes longer than such a client waits for it to start
     (500 ms) on a loaded machine. Programs are immutable, so a compiled one can run again.
     """
-    return compile_script(text)
+    return compile_script(text, version)
 
 
-def _compile(text: str) -> Program:
-    return compile_cached(text if text.endswith("\n") else text + "\n")
+def _compile(text: str, version: Version | None) -> Program:
+    return compile_cached(text if text.endswith("\n") else text + "\n", version)
 
 
 def _reason(exc: BaseException) -> str:

@@ -42,8 +42,8 @@ from dataclasses import dataclass
 
 from rtde_emu.protocol._buffer import LineReader, LineTooLong
 from rtde_emu.protocol.errors import ProtocolError
-from rtde_emu.protocol.versions import Since
 from rtde_emu.state import SOFTWARE_VERSION, RobotMode, RuntimeState, SafetyMode
+from rtde_emu.versions import Since
 
 __all__ = [
     "CLOSED",
@@ -218,7 +218,7 @@ class CommandSpec:
 
     @property
     def availability(self) -> Since:
-        """This command's row of the version table (``protocol/versions.py``)."""
+        """This command's row of the version table (``versions.py``)."""
         return Since(cb3=self.cb3, e_series=self.since, polyscope_x=None)
 
 

@@ -32,7 +32,7 @@ Invariants this module owns:
   ``NEED_DATA``, a size field below 5 or above :data:`MAX_PARSE` is a fatal
   :class:`~rtde_emu.protocol.errors.ProtocolError`;
 * what a state message holds depends on the software version, and only through
-  :func:`rtde_emu.protocol.versions.primary_layout` (one table for 3.0, 3.2, 5.0 and 5.9):
+  :func:`rtde_emu.versions.primary_layout` (one table for 3.0, 3.2, 5.0 and 5.9):
   a CB3 (3.x) sends the sub-packages 0-9 with the 46-byte RobotModeData (38 bytes before 3.2)
   and an 8-byte AdditionalInfo; ``urx_compat`` is the 5.x layout with the 46-byte
   RobotModeData for python-urx 0.11, which picks its layout by size and fails on 47.
@@ -58,7 +58,6 @@ from rtde_emu.protocol.script_intake import (
     ScriptProgram,
     ScriptReceiver,
 )
-from rtde_emu.protocol.versions import PrimaryLayout, primary_layout
 from rtde_emu.state import (
     SOFTWARE_VERSION,
     MessageKind,
@@ -67,6 +66,7 @@ from rtde_emu.state import (
     RuntimeState,
     SafetyMode,
 )
+from rtde_emu.versions import PrimaryLayout, primary_layout
 
 __all__ = [
     "HEADER",

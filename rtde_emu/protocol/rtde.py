@@ -68,8 +68,8 @@ from rtde_emu.protocol.rtde_fields import (
     Getter,
     RtdeField,
 )
-from rtde_emu.protocol.versions import controller_hz
 from rtde_emu.state import TICK_S, RobotState
+from rtde_emu.versions import controller_hz
 
 __all__ = [
     "CLOSED",

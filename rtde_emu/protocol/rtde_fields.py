@@ -32,8 +32,8 @@ from dataclasses import dataclass
 from operator import attrgetter
 from types import MappingProxyType
 
-from rtde_emu.protocol.versions import Since
 from rtde_emu.state import RobotState, RuntimeState
+from rtde_emu.versions import Since
 
 __all__ = [
     "INPUT_FIELDS",
@@ -109,7 +109,7 @@ class RtdeField:
 
     @property
     def availability(self) -> Since:
-        """The version-table row of this variable (``protocol/versions.py``)."""
+        """The version-table row of this variable (``versions.py``)."""
         return Since(cb3=self.cb3, e_series=self.since)
 
     def available(self, version: Version | None) -> bool:

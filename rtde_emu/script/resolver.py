@@ -23,7 +23,8 @@ what the real controller does at compile/link time:
    it. Nested functions do not see their parent's locals. Every :class:`Name` is
    rewritten with its :class:`Scope`.
 5. **Names.** A name that binds nowhere (not a local, global or builtin constant) is
-   ``compile_error_name_not_found:<name>:``, as is a call to an unknown function or a
+   ``compile_error_name_not_found:<name>:``, as is a call to an unknown function (a builtin
+   the controller's software version does not have yet is unknown: ``availability.py``) or a
    ``run`` of something that is not a thread. Calls are checked against the parameter
    lists (too many, unknown keyword, missing).
 6. **``p[...]``.** A subscript of the name ``p`` with one or two indices is an index
@@ -46,9 +47,11 @@ from dataclasses import dataclass, replace
 from types import MappingProxyType
 
 from rtde_emu.script import ast
+from rtde_emu.script.availability import script_has
 from rtde_emu.script.builtins import BUILTINS, CONSTANTS, make_plan
 from rtde_emu.script.errors import ScriptSyntaxError, ScriptValueError
 from rtde_emu.script.parser import parse
+from rtde_emu.versions import Version
 
 MAX_PROGRAM_CHARS = 1_000_000
 """Largest accepted program text (ur_rtde's upload is about 51 kB)."""
@@ -57,11 +60,13 @@ MAX_NESTING = 200
 """Deepest accepted nesting of statements and expressions."""
 
 
-def compile_script(text: str) -> ast.Program:
+def compile_script(text: str, version: Version | None = None) -> ast.Program:
     """Parse and check URScript text.
 
     Args:
         text: a ``def``/``sec`` program, or bare statements.
+        version: the controller's software version; a builtin that version does not have
+            (``script/availability.py``) is an unknown name. None: every builtin.
 
     Returns:
         The resolved :class:`~rtde_emu.script.ast.Program`.
@@ -78,7 +83,7 @@ def compile_script(text: str) -> ast.Program:
         )
     module = parse(text)
     try:
-        return _Resolver().program(module)
+        return _Resolver(version).program(module)
     except RecursionError:  # backstop; MAX_NESTING normally triggers first
         raise ScriptSyntaxError(f"compile_error_nesting_too_deep:{MAX_NESTING}:", 1, 1) from None
 
@@ -134,7 +139,8 @@ class _Ctx:
 
 
 class _Resolver:
-    def __init__(self) -> None:
+    def __init__(self, version: Version | None = None) -> None:
+        self.version = version
         self.functions: dict[str, ast.FuncDef] = {}
         self.globals: frozenset[str] = frozenset()
 
@@ -348,7 +354,7 @@ class _Resolver:
                 raise _error(f"compile_error_thread_called_as_function:{e.func}:", e.span)
             params = [(p.name, p.default is not None) for p in f.params]
             target = ast.CallTarget.USER
-        elif e.func in BUILTINS:
+        elif e.func in BUILTINS and script_has(e.func, self.version):
             params = [(p.name, not p.required) for p in BUILTINS[e.func].params]
             target = ast.CallTarget.BUILTIN
         else:

@@ -19,9 +19,10 @@ from __future__ import annotations
 import collections
 import logging
 
+from rtde_emu import versions
 from rtde_emu.controller.policy import Entry, Refusal
 from rtde_emu.physics.robots import RobotModel
-from rtde_emu.protocol import primary, versions
+from rtde_emu.protocol import primary
 from rtde_emu.server.base import Hub
 from rtde_emu.server.realtime import RealtimeConnection
 from rtde_emu.server.script_port import ScriptIntakeMixin
@@ -112,7 +113,7 @@ class PrimaryConnection(ScriptIntakeMixin):
     def __init__(self, hub: Hub, *, urx_compat: bool = False) -> None:
         super().__init__(hub)
         self.urx_compat = urx_compat
-        # what the state message holds on this software version (protocol/versions.py)
+        # what the state message holds on this software version (versions.py)
         self.layout = versions.primary_layout(
             hub.controller.software_version, urx_compat=urx_compat
         )

@@ -19,8 +19,9 @@ client sees as network delay, and no client waits less for its first message.
 
 from __future__ import annotations
 
+from rtde_emu import versions
 from rtde_emu.controller.policy import Entry
-from rtde_emu.protocol import realtime, versions
+from rtde_emu.protocol import realtime
 from rtde_emu.server.base import StreamConnection
 from rtde_emu.server.script_port import ScriptIntakeMixin
 from rtde_emu.state import RobotState

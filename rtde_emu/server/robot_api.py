@@ -47,7 +47,7 @@ from typing import Any
 
 from aiohttp import web
 
-from rtde_emu.protocol import versions
+from rtde_emu import versions
 from rtde_emu.server.base import Hub
 from rtde_emu.state import RobotMode, RuntimeState, SafetyMode
 

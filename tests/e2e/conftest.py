@@ -8,7 +8,11 @@ tests use; a failing test's report carries the robot's log.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -25,6 +29,36 @@ def next_host() -> str:
     claim = claim_host()
     claim.release()
     return claim.host
+
+
+@contextmanager
+def polyscope_x_robot(log_dir: Path, version: str, api_port: int, *args: str) -> Iterator[str]:
+    """A UR5e on PolyScope X ``version`` with its Robot API on ``api_port``; yields its address.
+
+    PolyScope X has no dashboard on 29999 (the plugin's robots are awaited there), so this one
+    is awaited on the banner. UR's client-library test programs are used when fetched to
+    /tmp/urcl.
+    """
+    claim = claim_host()
+    log = log_dir / "rtde-emu.log"
+    programs = Path("/tmp/urcl/tests/resources")
+    cmd = [sys.executable, "-m", "rtde_emu", "--host", claim.host, "--robot", "ur5e",
+           "--polyscope-version", version, "--robot-api-port", str(api_port),
+           "--remote-control-disabled", "--no-camera", *args]  # fmt: skip
+    if programs.is_dir():
+        cmd += ["--programs", str(programs)]
+    with log.open("wb") as out:
+        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT)
+    try:
+        deadline = time.monotonic() + 60
+        while b"Ctrl-C to stop" not in log.read_bytes():
+            assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
+            time.sleep(0.05)
+        yield claim.host
+    finally:
+        proc.terminate()
+        proc.wait(10)
+        claim.release()
 
 
 def start_robot(log_dir: Path, *args: str) -> URRobot:

@@ -1,15 +1,20 @@
 """Force control end to end: ur_rtde 1.6.5's forceMode, freedriveMode, directTorque and
 setPayload against a real rtde-emu process in the default scene, the push from the pytest
-handle (``emu push``)."""
+handle (``emu push``), and the peg-in-hole example's force-mode spiral search."""
 
 from __future__ import annotations
 
+import json
+import math
+import subprocess
+import sys
 import time
+import urllib.request
 from collections.abc import Callable, Iterator
 
 import pytest
 
-from tests.e2e.conftest import Robot
+from tests.e2e.conftest import ROOT, Robot
 
 pytestmark = pytest.mark.e2e
 
@@ -119,3 +124,24 @@ def test_a_payload_1_kg_too_light_reads_9_8_n(ur: tuple[object, object, Robot]) 
     assert c.zeroFtSensor()  # type: ignore[attr-defined]
     time.sleep(0.1)
     assert max(abs(v) for v in r.getActualTCPForce()) < 0.05  # type: ignore[attr-defined]
+
+
+PEG_EXAMPLE = ROOT / "examples" / "peg_in_hole.py"
+HOLE = (-0.10, -0.30)  # the hole's centre in models/scenes/peg_in_hole.xml
+
+
+def test_a_force_mode_spiral_search_inserts_the_peg(emulator: Callable[..., Robot]) -> None:
+    robot = emulator("--scene", "peg_in_hole")
+    run = subprocess.run(
+        [sys.executable, str(PEG_EXAMPLE), robot.host], capture_output=True, text=True, timeout=150
+    )
+    assert run.returncode == 0, run.stdout + run.stderr + robot.log()[-3000:]
+    with urllib.request.urlopen(f"http://{robot.host}:4242/world", timeout=10) as r:
+        world = json.load(r)
+    peg = world["objects"]["peg"]
+    (x, y, z), (_w, qx, qy, _qz) = peg["position"], peg["quaternion"]
+    # in the 22 mm hole (1 mm clearance each side), standing on its bottom, upright
+    assert abs(x - HOLE[0]) <= 0.0012 and abs(y - HOLE[1]) <= 0.0012
+    assert z == pytest.approx(0.030, abs=0.002)
+    assert math.degrees(math.acos(1 - 2 * (qx * qx + qy * qy))) < 3.0
+    assert world["robot"]["safety_mode"] == "NORMAL"  # pressing and searching: no collision

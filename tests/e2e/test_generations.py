@@ -13,19 +13,15 @@ import json
 import math
 import socket
 import struct
-import subprocess
-import sys
 import time
 import urllib.error
 import urllib.request
 from collections.abc import Callable, Iterator
-from pathlib import Path
 
 import pytest
 
 from rtde_emu.__main__ import parse_args
-from rtde_emu.testing import claim_host
-from tests.e2e.conftest import Robot
+from tests.e2e.conftest import Robot, polyscope_x_robot
 
 pytestmark = [
     pytest.mark.e2e,
@@ -147,25 +143,9 @@ API_PORT = 18080  # an unprivileged port for the test (the controller's, and the
 
 @pytest.fixture(scope="module")
 def px(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    """A PolyScope X 10.12 robot (no dashboard: started and awaited here, on its Robot API)."""
-    claim = claim_host()
-    log = tmp_path_factory.mktemp("px") / "rtde-emu.log"
-    programs = Path("/tmp/urcl/tests/resources")
-    args = [sys.executable, "-m", "rtde_emu", "--host", claim.host, "--robot", "ur5e",
-            "--polyscope-version", "10.12.0", "--robot-api-port", str(API_PORT),
-            "--remote-control-disabled", "--no-camera"]  # fmt: skip
-    if programs.is_dir():
-        args += ["--programs", str(programs)]
-    with log.open("wb") as out:
-        proc = subprocess.Popen(args, stdout=out, stderr=subprocess.STDOUT)
-    deadline = time.monotonic() + 60
-    while b"Ctrl-C to stop" not in log.read_bytes():
-        assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
-        time.sleep(0.05)
-    yield claim.host
-    proc.terminate()
-    proc.wait(10)
-    claim.release()
+    """A PolyScope X 10.12 robot (no dashboard: awaited on its banner, driven by its Robot API)."""
+    with polyscope_x_robot(tmp_path_factory.mktemp("px"), "10.12.0", API_PORT) as host:
+        yield host
 
 
 def _api(host: str, method: str, path: str, body: object = None) -> tuple[int, object]:

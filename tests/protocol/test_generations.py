@@ -1,4 +1,4 @@
-"""Byte layouts per controller generation, driven by the one version table (protocol/versions.py).
+"""Byte layouts per controller generation, driven by the one version table (versions.py).
 
 Each expectation below is read from ``versions`` (the table the codecs use), then checked on the
 encoded bytes: realtime length per version range, primary sub-packages and their sizes, the RTDE
@@ -11,9 +11,10 @@ import struct
 
 import pytest
 
+from rtde_emu import versions
 from rtde_emu.protocol import dashboard as db
 from rtde_emu.protocol import primary as p
-from rtde_emu.protocol import realtime, rtde, versions
+from rtde_emu.protocol import realtime, rtde
 from rtde_emu.protocol.rtde_fields import NOT_FOUND, OUTPUT_FIELDS
 from rtde_emu.state import RobotState
 from tests.protocol.test_primary import UR3E_INFO

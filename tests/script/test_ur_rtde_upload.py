@@ -1,7 +1,8 @@
 """The control script ur_rtde 1.6.5 uploads, captured at test time, compiles and runs.
 
 The upload depends on the controller version the client reads from RTDE, so it is
-captured at 5.23 (the emulator's own) and at 5.11. Nothing of it is stored.
+captured at 5.23 (the emulator's own), at 5.11 and at CB3 3.14, and compiled for the version
+it was made for (URScript by version: ``script/availability.py``). Nothing of it is stored.
 """
 
 from __future__ import annotations
@@ -16,23 +17,26 @@ from tests.script.capture import capture_control_script
 pytestmark = pytest.mark.e2e
 
 
+VERSIONS = {"5.23": (5, 23, 0, 0), "5.11": (5, 11, 0, 0), "3.14": (3, 14, 3, 0)}
+
+
 @pytest.fixture(scope="module")
 def uploads() -> dict[str, str]:
     out = {}
-    for version in ((5, 23, 0, 0), (5, 11, 0, 0)):
+    for name, version in VERSIONS.items():
         scripts = capture_control_script(version)
         assert scripts, f"nothing was uploaded at {version}"
-        out[f"{version[0]}.{version[1]}"] = scripts[0]
+        out[name] = scripts[0]
     return out
 
 
-@pytest.mark.parametrize("version", ["5.23", "5.11"])
+@pytest.mark.parametrize("version", list(VERSIONS))
 def test_upload_compiles_with_its_functions_and_threads(
     uploads: dict[str, str], version: str
 ) -> None:
     text = uploads[version]
     assert text.startswith("def rtde_control():")
-    program = compile_script(text)
+    program = compile_script(text, VERSIONS[version])
     threads = [f for f in program.functions.values() if f.kind.value == "thread"]
     assert len(threads) == 8
     assert len(program.functions) - len(threads) >= 25
@@ -42,11 +46,14 @@ def test_upload_is_filtered_by_the_reported_version(uploads: dict[str, str]) -> 
     assert "get_mass_matrix()" in uploads["5.23"]
     assert "get_mass_matrix()" not in uploads["5.11"]
     assert len(uploads["5.23"]) > len(uploads["5.11"]) + 5000
+    assert "set_target_payload(" in uploads["5.11"]
+    assert "set_target_payload(" not in uploads["3.14"]  # a CB3 has none
 
 
-@pytest.mark.parametrize("version", ["5.23", "5.11"])
+@pytest.mark.parametrize("version", list(VERSIONS))
 def test_upload_runs_and_signals_ready(uploads: dict[str, str], version: str) -> None:
     c = Controller(KinematicPlant())
+    c.software_version = VERSIONS[version]
     loaded = c.load_script(uploads[version])
     c.run_for(0.02)
     assert loaded.result(timeout=0) is None

@@ -10,11 +10,16 @@
     peg    cylinder 20 mm diameter, 60 mm tall, 60 g, upright at ( 0.10, -0.30), top 60 mm
     hole   22 x 22 mm square, 30 mm deep, in a 100 x 100 x 30 mm block centred at (-0.10, -0.30)
 
+  Peg and block are smooth (friction 0.2, turned and milled metal), so a peg pressed on the
+  block's top slides over it instead of tilting in the grasp; the Hand-E's pads (1.2) hold it.
+
   Grasp the peg 15 mm below its top (TCP z = 0.045 with the tool pointing down), lift it,
   bring it over the hole and press down in force mode: the peg's tip meets the block's top at
   z = 0.030 (TCP z = 0.075) and drops in once it is within 1 mm of the hole's centre.
 -->
 <mujoco model="peg_in_hole">
+  <!-- elliptic friction cones: a grasped peg pressed on the block does not creep in the pads -->
+  <option cone="elliptic"/>
   <!-- laid out for an arm of 0.5 m reach (UR3e); scaled for the others (physics/scene.py) -->
   <custom>
     <numeric name="rtde_emu:layout_reach" data="0.5"/>
@@ -65,15 +70,15 @@
 
     <!-- the block with the hole: four walls around a 22 mm square -->
     <body name="hole_block" pos="-0.10 -0.30 0">
-      <geom name="hole_wall_px" type="box" size="0.0195 0.05 0.015" pos="0.0305 0 0.015" rgba="0.35 0.45 0.60 1"/>
-      <geom name="hole_wall_nx" type="box" size="0.0195 0.05 0.015" pos="-0.0305 0 0.015" rgba="0.35 0.45 0.60 1"/>
-      <geom name="hole_wall_py" type="box" size="0.011 0.0195 0.015" pos="0 0.0305 0.015" rgba="0.35 0.45 0.60 1"/>
-      <geom name="hole_wall_ny" type="box" size="0.011 0.0195 0.015" pos="0 -0.0305 0.015" rgba="0.35 0.45 0.60 1"/>
+      <geom name="hole_wall_px" type="box" size="0.0195 0.05 0.015" pos="0.0305 0 0.015" rgba="0.35 0.45 0.60 1" friction="0.2 0.005 0.0001"/>
+      <geom name="hole_wall_nx" type="box" size="0.0195 0.05 0.015" pos="-0.0305 0 0.015" rgba="0.35 0.45 0.60 1" friction="0.2 0.005 0.0001"/>
+      <geom name="hole_wall_py" type="box" size="0.011 0.0195 0.015" pos="0 0.0305 0.015" rgba="0.35 0.45 0.60 1" friction="0.2 0.005 0.0001"/>
+      <geom name="hole_wall_ny" type="box" size="0.011 0.0195 0.015" pos="0 -0.0305 0.015" rgba="0.35 0.45 0.60 1" friction="0.2 0.005 0.0001"/>
     </body>
     <body name="peg" pos="0.10 -0.30 0.03">
       <freejoint name="peg_free"/>
-      <geom name="peg" type="cylinder" size="0.010 0.030" mass="0.06" rgba="0.80 0.65 0.20 1"
-            friction="1.0 0.005 0.0001"/>
+      <geom name="peg" type="box" size="0.010 0.010 0.030" mass="0.065" rgba="0.80 0.65 0.20 1"
+            friction="0.2 0.005 0.0001"/>
     </body>
   </worldbody>
 </mujoco>
