@@ -39,6 +39,8 @@
 #   URCL_HOST     loopback address for the emulator (default 127.0.0.171; must be free; must be 127.x.y.z)
 #   URCL_TEST_TIMEOUT  seconds one test case may take (default 180); a stall counts as failed
 #   URCL_TIMEOUT  seconds one binary may take in binary mode (default 600); a binary that does not finish fails
+#   URCL_EXAMPLES 1: after the tests, build and run the library's examples on the same robot, as the CI
+#                 job's "run examples" step does (./run_examples.sh ROBOT_IP 1); one table row each
 #   RTDE_EMU      command that starts the emulator (default: $repo/.venv/bin/rtde-emu; from a git worktree
 #                 without its own .venv: the main work tree's .venv python with "-m rtde_emu" and this
 #                 repository first on PYTHONPATH)
@@ -93,12 +95,13 @@ if [ "${URCL_ROW:-}" = all ]; then
     URCL_ROW="$name" "$0" "$@" >"$all_out/$name.log" 2>&1 || all_rc=1
     sums=$(grep -E "^[0-9]+ passed, [0-9]+ failed, [0-9]+ skipped" "$all_out/$name.log" | tail -1)
     read -r np _ nf _ ns _ <<<"${sums:-? passed, ? failed, ? skipped}"
-    lines+=("$(printf '| %-16s | %-10s | %6s | %6s | %7s |' "$name" "$folder" "$np" "$nf" "$ns")")
+    ex=$(grep -oE "^examples: [0-9]+ of [0-9]+" "$all_out/$name.log" | tail -1 | cut -d' ' -f2-)
+    lines+=("$(printf '| %-16s | %-10s | %6s | %6s | %7s | %-8s |' "$name" "$folder" "$np" "$nf" "$ns" "${ex:--}")")
     grep -E "^    " "$all_out/$name.log" | sed "s/^/  /"
   done
   echo
-  printf '| %-16s | %-10s | %6s | %6s | %7s |\n' row programs passed failed skipped
-  printf '|------------------|------------|--------|--------|---------|\n'
+  printf '| %-16s | %-10s | %6s | %6s | %7s | %-8s |\n' row programs passed failed skipped examples
+  printf '|------------------|------------|--------|--------|---------|----------|\n'
   printf '%s\n' "${lines[@]}"
   echo "row logs in $all_out"
   exit $all_rc
@@ -287,12 +290,41 @@ done
 if [ "$mode" = ci ] && [ -n "$emu_pid" ] && ! kill -0 "$emu_pid" 2>/dev/null; then
   echo "the emulator exited during the run (see $out/emulator.log)"; tf=$((tf+1))
 fi
+
+# ---- UR's examples (URCL_EXAMPLES=1): the CI job's "run examples" step after ctest,
+# ./run_examples.sh ROBOT_IP 1: every example executable, in the folder's order, each with the
+# robot's address and 1 (seconds to run), from the checkout's root, on the same robot
+ex_rows=(); ep=0; ef=0
+if [ "${URCL_EXAMPLES:-0}" = 1 ] && [ -z "$only_tests" ]; then
+  mapfile -t ex_targets < <(grep -oE "add_executable\(\s*[A-Za-z0-9_]+" "$src/examples/CMakeLists.txt" |
+    sed -E 's/add_executable\(\s*//')
+  (cd "$build" && nice -n 10 make -j2 "${ex_targets[@]}" >/dev/null) || { echo "examples build failed" >&2; exit 2; }
+  [ -n "$emu_pid" ] || start_emu "$out/examples.emu.log" || exit 2
+  for e in "$build"/examples/*; do
+    [ -f "$e" ] && [ -x "$e" ] || continue
+    name=$(basename "$e")
+    start=$(date +%s)
+    (cd "$src" && timeout "$per_test" "$e" "$host" 1) >"$out/example.$name.log" 2>&1
+    rc=$?
+    secs=$(( $(date +%s) - start ))
+    if [ $rc -eq 0 ]; then ep=$((ep+1)); r=ran; else ef=$((ef+1)); r="FAILED (exit status $rc)"; echo "    example $name failed (exit status $rc)"; fi
+    ex_rows+=("$(printf '| %-40s | %-24s | %5s s |' "$name" "$r" "$secs")")
+    sleep 1  # as run_examples.sh: no reconnect too fast
+  done
+fi
 stop_emu
 
 echo
 printf '| %-40s | %6s | %6s | %7s | %7s |\n' binary passed failed skipped time
 printf '|%s|%s|%s|%s|%s|\n' "$(printf -- '-%.0s' {1..42})" "--------" "--------" "---------" "---------"
 printf '%s\n' "${rows[@]}"
+if [ ${#ex_rows[@]} -gt 0 ]; then
+  echo
+  printf '| %-40s | %-24s | %7s |\n' example result time
+  printf '|%s|%s|%s|\n' "$(printf -- '-%.0s' {1..42})" "$(printf -- '-%.0s' {1..26})" "---------"
+  printf '%s\n' "${ex_rows[@]}"
+  echo "examples: $ep of $((ep+ef)) ran to their end"
+fi
 echo "logs in $out"
 echo "$tp passed, $tf failed, $ts skipped"
-[ "$tf" -eq 0 ]
+[ "$tf" -eq 0 ] && [ "$ef" -eq 0 ]

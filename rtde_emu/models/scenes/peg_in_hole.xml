@@ -1,5 +1,5 @@
 <!--
-  Peg-in-hole scene: a round peg standing on the table and a block with a square hole 1 mm
+  Peg-in-hole scene: a square peg standing on the table and a block with a square hole 1 mm
   wider than the peg on each side, both within the UR3e's reach, for force-mode insertion
   (spiral search) tests.
 
@@ -7,10 +7,10 @@
   reach, rtde_emu:layout_reach) and scaled for bigger arms; the TCP is the fingertips'
   centre and the payload the Hand-E's own.
 
-    peg    cylinder 20 mm diameter, 60 mm tall, 60 g, upright at ( 0.10, -0.30), top 60 mm
+    peg    20 x 20 mm square, 60 mm tall, 65 g (aluminium), upright at ( 0.10, -0.30), top 60 mm
     hole   22 x 22 mm square, 30 mm deep, in a 100 x 100 x 30 mm block centred at (-0.10, -0.30)
 
-  Peg and block are smooth (friction 0.2, turned and milled metal), so a peg pressed on the
+  Peg and block are smooth (friction 0.2, milled aluminium), so a peg pressed on the
   block's top slides over it instead of tilting in the grasp; the Hand-E's pads (1.2) hold it.
 
   Grasp the peg 15 mm below its top (TCP z = 0.045 with the tool pointing down), lift it,
