@@ -1,55 +1,63 @@
-"""Per-tick cost of force mode, freedrive and direct torque next to position control (UR3e,
-default scene, MuJoCo plant awake in every case).
+"""Per-tick cost of force mode, freedrive and direct torque next to position control doing the
+same physical thing (UR3e, default scene, MuJoCo plant awake in every case).
 
-    PYTHONPATH=. python bench/force.py [seconds]
+    PYTHONPATH=. python bench/force.py [seconds per round] [rounds]
 
-Each case runs a URScript loop that commands every cycle: position control is a ``servoj`` to
-the arm's own joints with the table out of reach, force mode presses 10 N on the table,
-freedrive follows a 10 N push, torque control sends zero torques. The figure is the mean
-wall time of ``Controller.tick()`` after a warm-up, and its excess over position control.
+Each case runs a URScript loop that commands every cycle, and each mode is compared with a
+position-control reference in the same physical situation, so that the excess is what the
+mode's controller costs, not what touching the table costs:
+
+* force mode presses 10 N on the table; its reference is a ``servoj`` holding the joints that
+  force mode settled at, which presses the table with the same contacts;
+* freedrive follows a 10 N push; its reference is a ``servoj`` holding the arm against the same
+  push;
+* direct torque sends zero torques (the arm holds by gravity compensation); its reference is a
+  ``servoj`` in free air.
+
+A figure is the median over the rounds of a round's mean wall time of ``Controller.tick()``
+after a warm-up; the cases alternate round by round, so that a change of the machine's load
+reaches every case alike.
 """
 
 from __future__ import annotations
 
+import statistics
 import sys
 import time
 
 from rtde_emu.controller.controller import Controller
 from rtde_emu.physics.mujoco_plant import MujocoPlant
 
-CASES = {
-    "position (servoj)": (
-        "def b():\n  q = get_actual_joint_positions()\n  while True:\n"
-        "    q[5] = q[5] + 0.00001\n    servoj(q, t=0.002)\n  end\nend\n",
-        None,
-    ),
-    "force mode 10 N": (
-        "def b():\n  p0 = get_actual_tcp_pose()\n"
-        "  movel(p[p0[0], p0[1], 0.005, p0[3], p0[4], p0[5]], a=0.5, v=0.2)\n  while True:\n"
-        "    force_mode(p[0,0,0,0,0,0], [0,0,1,0,0,0], [0,0,-10,0,0,0], 2, [0.1,0.1,0.1,1,1,1])\n"
-        "    sync()\n  end\nend\n",
-        None,
-    ),
-    "freedrive + push": (
-        "def b():\n  freedrive_mode()\n  while True:\n    sync()\n  end\nend\n",
-        [10.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-    ),
-    "direct_torque 0": (
-        "def b():\n  while True:\n    direct_torque([0,0,0,0,0,0], friction_comp=True)\n"
-        "  end\nend\n",
-        None,
-    ),
-}
+PUSH = [10.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+PRESS = (
+    "def b():\n  p0 = get_actual_tcp_pose()\n"
+    "  movel(p[p0[0], p0[1], 0.005, p0[3], p0[4], p0[5]], a=0.5, v=0.2)\n  while True:\n"
+    "    force_mode(p[0,0,0,0,0,0], [0,0,1,0,0,0], [0,0,-10,0,0,0], 2, [0.1,0.1,0.1,1,1,1])\n"
+    "    sync()\n  end\nend\n"
+)
+SERVO_HOLD = (
+    "def b():\n  q = get_actual_joint_positions()\n  while True:\n"
+    "    servoj(q, t=0.002)\n  end\nend\n"
+)
+SERVO_TO = "def b():\n  movej({q})\n  while True:\n    servoj({q}, t=0.002)\n  end\nend\n"
+FREEDRIVE = "def b():\n  freedrive_mode()\n  while True:\n    sync()\n  end\nend\n"
+TORQUE = (
+    "def b():\n  while True:\n    direct_torque([0,0,0,0,0,0], friction_comp=True)\n  end\nend\n"
+)
 
 
-def _cost(script: str, push: list[float] | None, seconds: float) -> float:
+def _controller(script: str, push: list[float] | None) -> Controller:
     c = Controller(MujocoPlant())
     c.run_for(0.1)
     c.load_script(script)
-    c.run_for(1.5)  # warm-up: the press reaches the table
+    c.run_for(2.0)  # warm-up: the press reaches the table, a movej its goal
     if push is not None:
         c.push(push, 0.3)
         c.tick()
+    return c
+
+
+def _round(c: Controller, push: list[float] | None, seconds: float) -> float:
     n = round(seconds / 0.002)
     t0 = time.perf_counter()
     for _ in range(n):
@@ -61,11 +69,32 @@ def _cost(script: str, push: list[float] | None, seconds: float) -> float:
 
 def main() -> None:
     seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 1.0
-    base = None
-    for name, (script, push) in CASES.items():
-        us = _cost(script, push, seconds)
-        base = us if base is None else base
-        print(f"{name:20s} {us:8.1f} us/tick  ({us - base:+7.1f} us over position control)")
+    rounds = int(sys.argv[2]) if len(sys.argv) > 2 else 5
+    press = _controller(PRESS, None)
+    pressed_q = list(press.snapshot().target_q)
+    pressed_force = press.snapshot().actual_TCP_force[2]
+    hold_press = _controller(SERVO_TO.format(q=pressed_q), None)
+    held_force = hold_press.snapshot().actual_TCP_force[2]
+    cases = {  # name: (controller, push, reference name)
+        "position, free air (servoj)": (_controller(SERVO_HOLD, None), None, None),
+        "position, pressing (servoj)": (hold_press, None, None),
+        "position, pushed (servoj)": (_controller(SERVO_HOLD, PUSH), PUSH, None),
+        "force mode 10 N": (press, None, "position, pressing (servoj)"),
+        "freedrive + push": (_controller(FREEDRIVE, PUSH), PUSH, "position, pushed (servoj)"),
+        "direct_torque 0": (_controller(TORQUE, None), None, "position, free air (servoj)"),
+    }
+    samples: dict[str, list[float]] = {name: [] for name in cases}
+    for _ in range(rounds):
+        for name, (c, push, _ref) in cases.items():
+            samples[name].append(_round(c, push, seconds))
+    print(
+        f"press: force mode reads {pressed_force:.1f} N, the servoj holding its joints {held_force:.1f} N"
+    )
+    median = {name: statistics.median(v) for name, v in samples.items()}
+    for name, (_c, _push, ref) in cases.items():
+        extra = "" if ref is None else f"  ({median[name] - median[ref]:+7.1f} us over {ref})"
+        spread = f"[{min(samples[name]):.0f}..{max(samples[name]):.0f}]"
+        print(f"{name:28s} {median[name]:8.1f} us/tick {spread:>12s}{extra}")
 
 
 if __name__ == "__main__":

@@ -39,6 +39,8 @@
 #   URCL_HOST     loopback address for the emulator (default 127.0.0.171; must be free; must be 127.x.y.z)
 #   URCL_TEST_TIMEOUT  seconds one test case may take (default 180); a stall counts as failed
 #   URCL_TIMEOUT  seconds one binary may take in binary mode (default 600); a binary that does not finish fails
+#   URCL_GTEST_SRC a googletest source tree to build the tests with (default: Debian's package); UR's
+#                 CI builds with the version tests/CMakeLists.txt pins (v1.17.0 at the time of writing)
 #   URCL_EXAMPLES 1: after the tests, build and run the library's examples on the same robot, as the CI
 #                 job's "run examples" step does (./run_examples.sh ROBOT_IP 1); one table row each
 #   RTDE_EMU      command that starts the emulator (default: $repo/.venv/bin/rtde-emu; from a git worktree
@@ -195,17 +197,31 @@ bins=("$@")
 [ -n "$only_tests" ] && bins=(primary_client_test_headless)
 
 build="$src/build-it"
-missing=0
-for b in "${bins[@]}"; do [ -x "$build/tests/$b" ] || missing=1; done
-if [ $missing -eq 1 ]; then
+# googletest: URCL_GTEST_SRC (a source tree of the version the checkout's tests/CMakeLists.txt
+# pins, which UR's CI downloads), else Debian's package. The version matters on PolyScope X: a
+# GTEST_SKIP in SetUpTestSuite (the _urcap suites there) skips the suite's tests from
+# googletest 1.13 on, while older versions still run their bodies, which then crash.
+if [ -n "${URCL_GTEST_SRC:-}" ]; then
+  gtest_src="$(cd "$URCL_GTEST_SRC" && pwd)"
+else
   if ! dpkg -s googletest >/dev/null 2>&1 || ! command -v cmake >/dev/null || ! command -v g++ >/dev/null; then
     apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq googletest cmake g++ >/dev/null
   fi
   gtest_src=$(dpkg -L googletest | grep -E '/src/googletest$' | head -1)
+fi
+pinned=$(grep -A3 "FetchContent_Declare" "$src/tests/CMakeLists.txt" | grep -oE "GIT_TAG +v[0-9.]+" | grep -oE "[0-9.]+$")
+used=$(grep -oE "GOOGLETEST_VERSION [0-9.]+" "$gtest_src/CMakeLists.txt" 2>/dev/null | grep -oE "[0-9.]+$")
+[ -n "$pinned" ] && [ "$pinned" != "$used" ] &&
+  echo "note: googletest $used (UR's CI builds with $pinned; set URCL_GTEST_SRC to a $pinned source tree)"
+missing=0
+for b in "${bins[@]}"; do [ -x "$build/tests/$b" ] || missing=1; done
+[ "$(cat "$build/.gtest_src" 2>/dev/null)" = "$gtest_src" ] || missing=1
+if [ $missing -eq 1 ]; then
   mkdir -p "$build"
   (cd "$build" && cmake .. -DCMAKE_BUILD_TYPE=Release -DBUILDING_TESTS=ON -DINTEGRATION_TESTS=ON \
       -DFETCHCONTENT_SOURCE_DIR_GOOGLETEST="$gtest_src" -DFETCHCONTENT_FULLY_DISCONNECTED=ON >/dev/null &&
     nice -n 10 make -j2 "${bins[@]}" >/dev/null) || { echo "build failed" >&2; exit 2; }
+  echo "$gtest_src" >"$build/.gtest_src"
 fi
 
 if ss -ltn | awk '{print $4}' | grep -q "$host_re"; then

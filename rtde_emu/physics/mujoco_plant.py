@@ -61,9 +61,14 @@ wrench at the site ``tcp`` (MuJoCo's ``xfrc_applied`` on the tool's body, the to
 the body's centre of mass every tick): a hand on the tool, or anything the world does that
 the scene does not model; the flange sensor (:meth:`tcp_wrench`) measures it like a contact.
 :meth:`set_joint_torque` replaces the computed-torque loop for one tick: the motors give the
-commanded torques plus gravity and Coriolis compensation (``qfrc_bias``), and with friction
-compensation the joint damping removed, within the motors' torque limits. A push or a torque
-command keeps the plant awake.
+commanded torques plus gravity and Coriolis compensation (``qfrc_bias``), within the motors'
+torque limits. The joints' viscous damping (the drives' losses) stays in torque control, with
+friction compensation too: the controller's friction compensation removes the Coulomb friction
+of its model, which the emulated joints do not have, and no model removes a drive's losses
+entirely. (Choice: UR's client library runs its direct_torque_control example, 2.5 Nm at
+0.2 Hz on wrist 3 with full compensation, on URSim within the wrist's speed limit; with the
+damping cancelled a simulated wrist is a free inertia and spins past it in 0.7 s.) A push or a
+torque command keeps the plant awake.
 
 *Scene defaults.* A scene may give the TCP offset and the payload the robot boots with, as
 ``<custom><numeric name="rtde_emu:tcp" data="x y z rx ry rz"/>`` and
@@ -237,7 +242,6 @@ class MujocoPlant:
         self._push_body = int(model.site_bodyid[self._site_tcp])
         self._push: Vector | None = None  # (F, T) in the world frame, at the site tcp
         self._tau_cmd: Vector | None = None  # torque drive for the next tick
-        self._tau_friction = False
         self._tau_lo = np.array(model.actuator_ctrlrange[self._aa, 0])
         self._tau_hi = np.array(model.actuator_ctrlrange[self._aa, 1])
         self._free_bodies = [
@@ -403,11 +407,14 @@ class MujocoPlant:
     def set_joint_torque(self, tau: JointValues, *, friction_comp: bool = True) -> None:
         """Drive the motors with ``tau`` (Nm, gravity compensation added) for the next tick only.
 
+        ``friction_comp`` changes nothing: the emulated joints have no Coulomb friction to
+        compensate, and their damping stays (module docstring).
+
         Raises:
             ValueError: not six finite values.
         """
+        del friction_comp
         self._tau_cmd = as_joint_vector(tau, "joint torque")
-        self._tau_friction = bool(friction_comp)
         self._hold_input = False
         self._asleep = False
 
@@ -494,7 +501,7 @@ class MujocoPlant:
             and abs(float(qpos[fq[1]]) - goal) < 0.5 * lead
         )
         mul_m = mujoco.mj_mulM
-        tau_lo, tau_hi, friction = self._tau_lo, self._tau_hi, self._tau_friction
+        tau_lo, tau_hi = self._tau_lo, self._tau_hi
 
         def control(k: int) -> None:
             if tau_cmd is None:
@@ -506,8 +513,6 @@ class MujocoPlant:
                 np.subtract(ctrl_arm, passive_arm, out=ctrl_arm)
             else:  # torque drive: the command plus gravity (and Coriolis) compensation
                 np.add(tau_cmd, bias_arm, out=ctrl_arm)
-                if friction:
-                    np.subtract(ctrl_arm, passive_arm, out=ctrl_arm)
                 np.clip(ctrl_arm, tau_lo, tau_hi, out=ctrl_arm)
             if not fingers_idle:
                 for i in (0, 1):

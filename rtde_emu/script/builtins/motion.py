@@ -143,7 +143,9 @@ def _servoc(api: RobotApi, a: Args) -> Generator[None, None, None]:
 
 
 def _direct_torque(api: RobotApi, a: Args) -> Generator[None, None, None]:
-    """direct_torque(torque, friction_comp, viscous_scale, coulomb_scale): simplified (holds)."""
+    """direct_torque(torque, friction_comp, viscous_scale, coulomb_scale): the torques for one
+    cycle plus gravity compensation (controller/force.py); the compensation flags and scales are
+    accepted, the emulated joints keep their damping (physics/mujoco_plant.py)."""
     h = api.direct_torque(to_vector(a[0], 6, "torque"), to_bool(a[1], "friction_comp"))
     yield from wait_motion(h)
 
