@@ -5,14 +5,16 @@ same physical thing (UR3e, default scene, MuJoCo plant awake in every case).
 
 Each case runs a URScript loop that commands every cycle, and each mode is compared with a
 position-control reference in the same physical situation, so that the excess is what the
-mode's controller costs, not what touching the table costs:
+mode's controller costs:
 
-* force mode presses 10 N on the table; its reference is a ``servoj`` holding the joints that
-  force mode settled at, which presses the table with the same contacts;
-* freedrive follows a 10 N push; its reference is a ``servoj`` holding the arm against the same
-  push;
-* direct torque sends zero torques (the arm holds by gravity compensation); its reference is a
-  ``servoj`` in free air.
+* force mode in free air (pressing 1 N downwards, 1 cm/s at most, far above the table) against
+  a ``servoj`` in free air: the force controller's own cost;
+* force mode pressing 10 N on the table, against the same reference: the controller plus the
+  physics of the tool's contacts (position control cannot stand in contact: there a touch is a
+  collision and a protective stop);
+* freedrive following a 10 N push, against a ``servoj`` holding the arm against the same push;
+* direct torque of zero (the arm holds by gravity compensation), against a ``servoj`` in free
+  air.
 
 A figure is the median over the rounds of a round's mean wall time of ``Controller.tick()``
 after a warm-up; the cases alternate round by round, so that a change of the machine's load
@@ -36,10 +38,16 @@ PRESS = (
     "    sync()\n  end\nend\n"
 )
 SERVO_HOLD = (
-    "def b():\n  q = get_actual_joint_positions()\n  while True:\n"
-    "    servoj(q, t=0.002)\n  end\nend\n"
+    "def b():\n  q = get_actual_joint_positions()\n  s = 1\n  while True:\n"
+    "    q[5] = q[5] + s * 0.00001\n    s = -s\n    servoj(q, t=0.002)\n  end\nend\n"
 )
-SERVO_TO = "def b():\n  movej({q})\n  while True:\n    servoj({q}, t=0.002)\n  end\nend\n"
+# a setpoint that moves by a micro-radian keeps the plant awake and out of its hold (a hold
+# of the same joints would let it sleep, and a sleeping plant costs nothing)
+FLOAT = (
+    "def b():\n  p0 = get_actual_tcp_pose()\n  while True:\n"
+    "    force_mode(p[0,0,0,0,0,0], [0,0,1,0,0,0], [0,0,-1,0,0,0], 2, [0.1,0.1,0.01,1,1,1])\n"
+    "    sync()\n  end\nend\n"
+)
 FREEDRIVE = "def b():\n  freedrive_mode()\n  while True:\n    sync()\n  end\nend\n"
 TORQUE = (
     "def b():\n  while True:\n    direct_torque([0,0,0,0,0,0], friction_comp=True)\n  end\nend\n"
@@ -70,26 +78,19 @@ def _round(c: Controller, push: list[float] | None, seconds: float) -> float:
 def main() -> None:
     seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 1.0
     rounds = int(sys.argv[2]) if len(sys.argv) > 2 else 5
-    press = _controller(PRESS, None)
-    pressed_q = list(press.snapshot().target_q)
-    pressed_force = press.snapshot().actual_TCP_force[2]
-    hold_press = _controller(SERVO_TO.format(q=pressed_q), None)
-    held_force = hold_press.snapshot().actual_TCP_force[2]
+    free = "position, free air (servoj)"
     cases = {  # name: (controller, push, reference name)
-        "position, free air (servoj)": (_controller(SERVO_HOLD, None), None, None),
-        "position, pressing (servoj)": (hold_press, None, None),
+        free: (_controller(SERVO_HOLD, None), None, None),
         "position, pushed (servoj)": (_controller(SERVO_HOLD, PUSH), PUSH, None),
-        "force mode 10 N": (press, None, "position, pressing (servoj)"),
+        "force mode, free air": (_controller(FLOAT, None), None, free),
+        "force mode 10 N on the table": (_controller(PRESS, None), None, free),
         "freedrive + push": (_controller(FREEDRIVE, PUSH), PUSH, "position, pushed (servoj)"),
-        "direct_torque 0": (_controller(TORQUE, None), None, "position, free air (servoj)"),
+        "direct_torque 0": (_controller(TORQUE, None), None, free),
     }
     samples: dict[str, list[float]] = {name: [] for name in cases}
     for _ in range(rounds):
         for name, (c, push, _ref) in cases.items():
             samples[name].append(_round(c, push, seconds))
-    print(
-        f"press: force mode reads {pressed_force:.1f} N, the servoj holding its joints {held_force:.1f} N"
-    )
     median = {name: statistics.median(v) for name, v in samples.items()}
     for name, (_c, _push, ref) in cases.items():
         extra = "" if ref is None else f"  ({median[name] - median[ref]:+7.1f} us over {ref})"
