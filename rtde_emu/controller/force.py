@@ -60,6 +60,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from rtde_emu.geometry import rotvec_of, rotvec_to_rows
 from rtde_emu.physics import kinematics as kin
 from rtde_emu.state import TICK_S
 
@@ -83,29 +84,24 @@ FREEDRIVE_SPEED = (0.25, 0.25, 0.25, 1.0, 1.0, 1.0)  # m/s, rad/s
 _DLS = 1e-6  # damping of the least-squares step near singularities
 
 _ZERO6 = np.zeros(6)
-_CONTACT = np.array(CONTACT_N)
-_FREE_GAINS = np.array((FORCE_GAIN,) * 3 + (TORQUE_GAIN,) * 3)
-_CONTACT_GAINS = np.array((CONTACT_FORCE_GAIN,) * 3 + (CONTACT_TORQUE_GAIN,) * 3)
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
-def _rotvec_matrix(w: np.ndarray) -> np.ndarray:
-    return kin.rotvec_to_matrix((float(w[0]), float(w[1]), float(w[2])))
+_DLS_EYE = _DLS * np.eye(6)
+_FREE_GAIN_L = (FORCE_GAIN,) * 3 + (TORQUE_GAIN,) * 3
+_CONTACT_GAIN_L = (CONTACT_FORCE_GAIN,) * 3 + (CONTACT_TORQUE_GAIN,) * 3
 
 
 class _Mode:
-    """One active force-like mode: the task frame, its compliant axes and their gains."""
+    """One active force-like mode: the task frame, its compliant axes and their gains.
+
+    The per-tick state is kept in Python floats (lists), which the tick reads and writes
+    without numpy (see ``ForceControl._admittance``)."""
 
     __slots__ = (
         "kind",
         "frame",
-        "selection",
+        "sel",
         "wrench",
         "ftype",
-        "limits",
+        "lim",
         "gain",
         "rot_gain",
         "s",
@@ -114,33 +110,35 @@ class _Mode:
         "x_axis",
         "v",
         "contact_until",
+        "key",
     )
 
     def __init__(
         self,
         kind: str,
         frame: np.ndarray,
-        selection: np.ndarray,
-        wrench: np.ndarray,
+        selection: Sequence[float],
+        wrench: Sequence[float],
         ftype: int,
-        limits: np.ndarray,
+        limits: Sequence[float],
         gain: float,
         rot_gain: float,
     ) -> None:
         self.kind = kind  # "force" or "freedrive"
         self.frame = frame  # 4x4 task frame (base frame)
-        self.selection = selection
-        self.wrench = wrench
+        self.sel = [float(v) for v in selection]  # 1.0: compliant (free) axis
+        self.wrench = [float(v) for v in wrench]
         self.ftype = ftype
-        self.limits = limits
+        self.lim = [abs(float(v)) for v in limits]
         self.gain = gain
         self.rot_gain = rot_gain
-        self.s: np.ndarray | None = None  # task-frame position of the compliant axes (type 2)
-        self.r_off = np.eye(3)  # rotation offset on the program's orientation
-        self.dp = np.zeros(3)  # translation offset (types 1 and 3)
+        self.s: list[float] | None = None  # task-frame position of the compliant axes (type 2)
+        self.r_off = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]  # on the program's
+        self.dp = [0.0, 0.0, 0.0]  # translation offset (types 1 and 3)
         self.x_axis: np.ndarray | None = None  # type 3: last x axis
-        self.v = np.zeros(6)  # task-frame speed of the compliant axes
-        self.contact_until = np.full(6, -1)  # step until which an axis counts as in contact
+        self.v = [0.0] * 6  # task-frame speed of the compliant axes
+        self.contact_until = [-1] * 6  # step until which an axis counts as in contact
+        self.key: tuple[object, ...] = ()  # force_mode's arguments, to spot a repeated call
 
 
 class ForceControl:
@@ -160,6 +158,7 @@ class ForceControl:
         self._q_set: np.ndarray | None = None
         self._q_motion: np.ndarray | None = None
         self._fk_memo: tuple[bytes, tuple[float, ...], np.ndarray] | None = None
+        self._tcp_memo: tuple[tuple[float, ...], np.ndarray] | None = None
         self._sensor_memo: tuple[object, tuple[object, ...], np.ndarray] | None = None
         self._push_until: int | None = None
         self._tool_bodies: frozenset[str] = (
@@ -264,27 +263,33 @@ class ForceControl:
         ftype: int,
         limits: Sequence[float],
     ) -> None:
-        sel = np.array([1.0 if int(v) else 0.0 for v in selection])
-        lim = np.abs(np.asarray(limits, dtype=float))
-        t = kin.pose_to_matrix([float(v) for v in frame])
+        key = (tuple(frame), tuple(selection), tuple(wrench), ftype, tuple(limits))
         m = self.mode
         if m is not None and m.kind == "force":
-            # the same call again (drivers repeat it every cycle): keep the integrators
-            m.frame, m.wrench, m.limits, m.ftype = t, np.asarray(wrench, dtype=float), lim, ftype
-            if not np.array_equal(sel, m.selection):
-                m.selection = sel
+            if key == m.key:
+                return  # the same call again (drivers repeat it every cycle)
+            # a changed call: keep the integrators
+            sel = [1.0 if int(v) else 0.0 for v in selection]
+            m.frame = kin.pose_to_matrix([float(v) for v in frame])
+            m.wrench = [float(v) for v in wrench]
+            m.lim = [abs(float(v)) for v in limits]
+            m.ftype = ftype
+            if sel != m.sel:
+                m.sel = sel
                 m.s = None
+            m.key = key
             return
         self.mode = _Mode(
             "force",
-            t,
-            sel,
-            np.asarray(wrench, dtype=float),
+            kin.pose_to_matrix([float(v) for v in frame]),
+            [1.0 if int(v) else 0.0 for v in selection],
+            wrench,
             int(ftype),
-            lim,
+            limits,
             FORCE_GAIN,
             TORQUE_GAIN,
         )
+        self.mode.key = key
 
     def end_force_mode(self) -> None:
         if self.mode is not None and self.mode.kind == "force":
@@ -295,15 +300,13 @@ class ForceControl:
             if self.mode is not None and self.mode.kind == "freedrive":
                 self._end()
             return
-        sel = np.array([1.0 if int(v) else 0.0 for v in free_axes])
-        t = kin.pose_to_matrix([float(v) for v in feature])
         self.mode = _Mode(
             "freedrive",
-            t,
-            sel,
-            np.zeros(6),
+            kin.pose_to_matrix([float(v) for v in feature]),
+            [1.0 if int(v) else 0.0 for v in free_axes],
+            (0.0,) * 6,
             2,
-            np.array(FREEDRIVE_SPEED),
+            FREEDRIVE_SPEED,
             FREEDRIVE_GAIN,
             FREEDRIVE_ROT_GAIN,
         )
@@ -410,10 +413,17 @@ class ForceControl:
         tcp = self._c._tcp
         if not any(tcp):
             return t_fl, jac
-        t = t_fl @ kin.pose_to_matrix(tcp)
-        lever = t[:3, 3] - t_fl[:3, 3]
+        memo = self._tcp_memo
+        if memo is None or memo[0] != tcp:
+            memo = self._tcp_memo = (tcp, kin.pose_to_matrix(tcp))
+        t = t_fl @ memo[1]
+        lx, ly, lz = (t[:3, 3] - t_fl[:3, 3]).tolist()
         j = jac.copy()
-        j[:3] -= _skew(lever) @ jac[3:]
+        # the TCP point's linear velocity: v_flange + w x lever, i.e. j_lin -= skew(lever) @ j_rot
+        wx, wy, wz = jac[3], jac[4], jac[5]
+        j[0] -= ly * wz - lz * wy
+        j[1] -= lz * wx - lx * wz
+        j[2] -= lx * wy - ly * wx
         return t, j
 
     def _motion_pose(self, q: np.ndarray) -> np.ndarray:
@@ -451,72 +461,98 @@ class ForceControl:
         return np.column_stack((x, y, np.cross(x, y)))
 
     def _admittance(self, m: _Mode) -> None:
+        # In Python floats on 3- and 6-lists (numpy costs ~1 us a call on vectors this small,
+        # and this runs every tick of a mode); numpy only for the 6x6 least-squares step.
         c = self._c
         plant = c.plant
         q_target = c._target_q
         if self._q_set is None or q_target is not self._q_set:
             self._q_motion = np.array(q_target)  # the program's motion moved (or we start)
         assert self._q_motion is not None
-        t_m = self._motion_pose(self._q_motion)
-        t_a, jac = self._flange_at_tcp()
-        rt = self._task_rotation(m, t_a)
-        w = self.wrench()
-        meas = np.concatenate((rt.T @ w[:3], rt.T @ w[3:]))
-        sel = m.selection
-        err = (m.wrench + meas) * sel
+        t_m = self._motion_pose(self._q_motion).tolist()
+        t_a_np, jac = self._flange_at_tcp()
+        t_a = t_a_np.tolist()
+        rt = self._task_rotation(m, t_a_np).tolist()
+        wl = self.wrench().tolist()
+        # the measurement in the task frame: rt.T @ force, rt.T @ torque
+        meas = [rt[0][i] * wl[0] + rt[1][i] * wl[1] + rt[2][i] * wl[2] for i in range(3)] + [
+            rt[0][i] * wl[3] + rt[1][i] * wl[4] + rt[2][i] * wl[5] for i in range(3)
+        ]
+        sel = m.sel
+        err = [(m.wrench[i] + meas[i]) * sel[i] for i in range(6)]
         # free space: a fast approach; an axis that feels a contact: the gain the contact's
         # stiffness allows (a stable force loop), for a while after the contact too
         step = c.step_count
         if m.kind == "force":
-            touching = np.abs(meas) > _CONTACT
-            if touching.any():
-                m.contact_until = np.where(touching, step + CONTACT_HOLD_TICKS, m.contact_until)
-            gains = np.where(m.contact_until >= step, _CONTACT_GAINS, _FREE_GAINS)
+            until = m.contact_until
+            for i in range(6):
+                if abs(meas[i]) > CONTACT_N[i]:
+                    until[i] = step + CONTACT_HOLD_TICKS
+            gains = [_CONTACT_GAIN_L[i] if until[i] >= step else _FREE_GAIN_L[i] for i in range(6)]
         else:
-            gains = np.array((m.gain,) * 3 + (m.rot_gain,) * 3)
-        v_des = gains * self.gain_scaling * err
-        np.clip(v_des, -m.limits, m.limits, out=v_des)
-        # damping: a compliant axis speeds up at once, and slows down at the damping's rate
-        slowing = np.abs(v_des) < np.abs(m.v)
-        if slowing.any():
-            alpha = 0.3 + 0.7 * self.damping
-            v_des = np.where(slowing, m.v + alpha * (v_des - m.v), v_des)
+            gains = [m.gain] * 3 + [m.rot_gain] * 3
+        scaling = self.gain_scaling
+        lim = m.lim
+        alpha = 0.3 + 0.7 * self.damping
+        v_old = m.v
+        v_des = [0.0] * 6
+        for i in range(6):
+            v = min(max(gains[i] * scaling * err[i], -lim[i]), lim[i])
+            # damping: a compliant axis speeds up at once, and slows down at the damping's rate
+            if abs(v) < abs(v_old[i]):
+                v = v_old[i] + alpha * (v - v_old[i])
+            v_des[i] = v
         m.v = v_des
         dt = TICK_S
         # translation
-        p_m = t_m[:3, 3]
-        lin = sel[:3]
+        p_m = (t_m[0][3], t_m[1][3], t_m[2][3])
+        p_a = (t_a[0][3], t_a[1][3], t_a[2][3])
         if m.ftype == 2:
+            pm_task = [rt[0][i] * p_m[0] + rt[1][i] * p_m[1] + rt[2][i] * p_m[2] for i in range(3)]
             if m.s is None:
-                m.s = rt.T @ t_a[:3, 3]
-            m.s = m.s + v_des[:3] * dt
-            p_des = p_m + rt @ (lin * (m.s - rt.T @ p_m))
+                m.s = [rt[0][i] * p_a[0] + rt[1][i] * p_a[1] + rt[2][i] * p_a[2] for i in range(3)]
+            s_task = m.s
+            for i in range(3):
+                s_task[i] += v_des[i] * dt
+            off = [sel[i] * (s_task[i] - pm_task[i]) for i in range(3)]
+            p_des = [
+                p_m[k] + rt[k][0] * off[0] + rt[k][1] * off[1] + rt[k][2] * off[2] for k in range(3)
+            ]
         else:
-            m.dp = m.dp + rt @ (v_des[:3] * dt)
-            p_des = p_m + m.dp
+            dp = m.dp
+            for k in range(3):
+                dp[k] += (rt[k][0] * v_des[0] + rt[k][1] * v_des[1] + rt[k][2] * v_des[2]) * dt
+            p_des = [p_m[k] + dp[k] for k in range(3)]
         # rotation
-        if sel[3:].any():
-            m.r_off = _rotvec_matrix(rt @ (v_des[3:] * dt)) @ m.r_off
-        r_des = m.r_off @ t_m[:3, :3]
+        if sel[3] or sel[4] or sel[5]:
+            w_step = [(rt[k][0] * v_des[3] + rt[k][1] * v_des[4] + rt[k][2] * v_des[5]) * dt
+                      for k in range(3)]  # fmt: skip
+            m.r_off = _mat3(rotvec_to_rows(w_step), m.r_off)
+        r_des = _mat3(m.r_off, [row[:3] for row in t_m[:3]])
         # deviation of the non-compliant axes (actual vs. what the program set)
-        dev = rt.T @ (t_a[:3, 3] - p_des)
-        rot_err = np.asarray(kin.matrix_to_rotvec(r_des @ t_a[:3, :3].T))
-        dev_r = rt.T @ rot_err
+        d_pos = [p_a[k] - p_des[k] for k in range(3)]
+        r_a = [row[:3] for row in t_a[:3]]
+        # r_des @ r_a.T
+        r_e = [[r_des[i][0] * r_a[j][0] + r_des[i][1] * r_a[j][1] + r_des[i][2] * r_a[j][2]
+                for j in range(3)] for i in range(3)]  # fmt: skip
+        rot_err = rotvec_of(*r_e[0], *r_e[1], *r_e[2])
         for i in range(6):
-            if not sel[i]:
-                d = abs(float(dev[i] if i < 3 else dev_r[i - 3]))
-                if d > m.limits[i] > 0.0:
+            if not sel[i] and lim[i] > 0.0:
+                vec = d_pos if i < 3 else rot_err
+                k = i % 3
+                d = abs(rt[0][k] * vec[0] + rt[1][k] * vec[1] + rt[2][k] * vec[2])
+                if d > lim[i]:
                     axis = ["x", "y", "z", "rx", "ry", "rz"][i]
                     reason = (
                         f"Protective stop: force mode deviation on the non-compliant axis {axis} "
-                        f"({d:.4f} > {m.limits[i]:.4f})"
+                        f"({d:.4f} > {lim[i]:.4f})"
                     )
                     c.submit(lambda r=reason: c._protective_stop(r))
                     break
-        e = np.concatenate((p_des - t_a[:3, 3], rot_err))
+        e = np.array((-d_pos[0], -d_pos[1], -d_pos[2], *rot_err))
         q_act = plant.joint_positions()
         try:
-            dq = jac.T @ np.linalg.solve(jac @ jac.T + _DLS * np.eye(6), e)
+            dq = jac.T @ np.linalg.solve(jac @ jac.T + _DLS_EYE, e)
         except np.linalg.LinAlgError:
             dq = np.linalg.lstsq(jac, e, rcond=None)[0]
         q_set = q_act + dq
@@ -526,3 +562,11 @@ class ForceControl:
         self._q_set = q_set
         c._target_q = q_set
         c._target_qd = qd
+
+
+def _mat3(a: Sequence[Sequence[float]], b: Sequence[Sequence[float]]) -> list[list[float]]:
+    """3x3 product ``a @ b`` in floats."""
+    return [
+        [a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j] for j in range(3)]
+        for i in range(3)
+    ]

@@ -781,13 +781,9 @@ class ScriptApi(DevicesMixin, TrackingMixin):
         kind: int,
         limits: list[float],
     ) -> None:
-        self.force_mode_params = (
-            tuple(frame),
-            tuple(selection),
-            tuple(wrench),
-            kind,
-            tuple(limits),
-        )
+        params = (tuple(frame), tuple(selection), tuple(wrench), kind, tuple(limits))
+        if params != self.force_mode_params:  # a repeated call keeps the stored tuple (and the
+            self.force_mode_params = params  # snapshot's target_base_wrench memo on it)
         self._c._force.force_mode(frame, selection, wrench, kind, limits)
 
     def end_force_mode(self) -> None:

@@ -268,6 +268,8 @@ class MujocoPlant:
         self._hold_input = True  # the inputs of the coming tick are a hold (no new command)
         self._generation = 0  # counts stepped ticks: cached readings belong to one generation
         self._cache: dict[str, tuple[int, object]] = {}
+        self._jp = np.zeros((3, model.nv))  # flange_frame's Jacobian buffers
+        self._jr = np.zeros((3, model.nv))
         self.reset([0.0] * 6)
 
     def collide_as(self, bit: int, affinity: int) -> None:
@@ -741,16 +743,15 @@ class MujocoPlant:
         sid = self._site_tool0
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
-        jp = np.zeros((3, m.nv))
-        jr = np.zeros((3, m.nv))
+        jp, jr = self._jp, self._jr
         mujoco.mj_jacSite(m, d, jp, jr, sid)
-        inv = self._base_inverse()
+        b = self._site_base
+        rt = d.site_xmat[b].reshape(3, 3).T  # world -> base
         t = np.eye(4)
-        t[:3, :3] = d.site_xmat[sid].reshape(3, 3)
-        t[:3, 3] = d.site_xpos[sid]
-        r = inv[:3, :3]
-        jac = np.vstack((r @ jp[:, self._av], r @ jr[:, self._av]))
-        value = (inv @ t, jac)
+        t[:3, :3] = rt @ d.site_xmat[sid].reshape(3, 3)
+        t[:3, 3] = rt @ (d.site_xpos[sid] - d.site_xpos[b])
+        jac = np.vstack((rt @ jp[:, self._av], rt @ jr[:, self._av]))
+        value = (t, jac)
         self._cache["frame"] = (self._generation, value)
         return value
 
