@@ -169,9 +169,41 @@ async def start(
 
     For an arm of a cell (:func:`serve_cell`) ``cell`` is the cell's spec for the camera
     (physics/scene.py ``cell_spec``) and ``tick`` is False: the cell's one runner ticks it."""
+    p = config.ports
+    fd_plan = raise_fd_limit()
+    # port 4242 (wrist camera, world endpoint and live view) is an HTTP process of its own (its
+    # work would compete with the tick for the GIL); frames render in that process's render
+    # worker. It starts first, so that its interpreter and the worker's GL context come up
+    # while the scene compiles here: the camera's first frame comes sooner after the ports open.
+    scene = config.scene if config.physics == "mujoco" and camera else None
+    off = "no MuJoCo scene" if camera else "switched off (--no-camera)"
+    local = "127.0.0.1" if config.host in ("", "0.0.0.0", "::") else config.host
+    http = HttpProcess(
+        None,
+        bind_listener(config.host, p.camera),
+        scene=scene,
+        robot=config.robot,
+        cell=cell,
+        off_reason=off,
+        dashboard=(local, p.dashboard),
+        limit=fd_plan.limits["camera/HTTP"],
+        warn=lambda text: print(f"rtde-emu: warning: {text}", file=sys.stderr, flush=True),
+    )
+    http.spawn_early()
+    try:
+        if controller is None:
+            controller = build_controller(config, build_plant(config))
+        emu = await _open_ports(config, controller, http, fd_plan, tick=tick)
+    except BaseException:
+        http.discard()
+        raise
+    return emu
+
+
+async def _open_ports(
+    config: Config, controller: Controller, http: HttpProcess, fd_plan: FdPlan, *, tick: bool
+) -> Emulator:
     loop = asyncio.get_running_loop()
-    if controller is None:
-        controller = build_controller(config, build_plant(config))
     hub = Hub(controller, loop)
     runner = Runner(
         controller,
@@ -202,7 +234,7 @@ async def start(
     ]
     # every port admits a bounded number of connections, within the descriptors the process
     # may open (server/limits.py); port 4242's gate is in the HTTP process
-    emu.fd_plan = fd_plan = raise_fd_limit()
+    emu.fd_plan = fd_plan
     names = {port: name for name, port in emu.ports().items()}
     names.setdefault(p.dashboard, "dashboard")
     brief = {p.primary, p.secondary, p.realtime}  # script ports: a brief script-only overflow
@@ -219,36 +251,20 @@ async def start(
                     with contextlib.suppress(OSError):
                         sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, SCRIPT_RECEIVE_BUFFER)
             emu.servers.append(server)
-        http_listener = bind_listener(config.host, p.camera)
         if not versions.serves_dashboard(controller.software_version):
             emu.robot_api = await start_robot_api(hub, config)
     except BaseException:
         for s in emu.servers:
             s.close()
         raise
-    # wrist camera, world endpoint and live view: an HTTP process of its own (its work would
-    # compete with the tick for the GIL); frames render in that process's render worker
-    scene = config.scene if config.physics == "mujoco" and camera else None
-    off = "no MuJoCo scene" if camera else "switched off (--no-camera)"
-    local = "127.0.0.1" if config.host in ("", "0.0.0.0", "::") else config.host
-    emu.http = http = HttpProcess(
-        hub,
-        http_listener,
-        scene=scene,
-        robot=config.robot,
-        cell=cell,
-        off_reason=off,
-        dashboard=(local, p.dashboard),
-        limit=fd_plan.limits["camera/HTTP"],
-        warn=lambda text: print(f"rtde-emu: warning: {text}", file=sys.stderr, flush=True),
-    )
+    emu.http = http
     # Everything built so far lives as long as the process (scene, parser tables, codecs):
     # keep it out of the garbage collector's full passes, which would otherwise walk it all
     # and stall the tick thread for milliseconds.
     gc.freeze()
     if tick:
         runner.start()
-    http.start()
+    http.start(hub)
     return emu
 
 

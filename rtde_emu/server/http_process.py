@@ -93,7 +93,7 @@ class HttpProcess:
 
     def __init__(
         self,
-        hub: Hub,
+        hub: Hub | None,
         listener: socket.socket,
         *,
         scene: Path | None,
@@ -113,9 +113,10 @@ class HttpProcess:
         self.dashboard = dashboard
         self.warn = warn
         self.limit = PORT_LIMITS["camera/HTTP"] if limit is None else limit
-        self.source = HubSource(hub)
+        self.source = None if hub is None else HubSource(hub)
         self.restarts = 0
         self._proc: subprocess.Popen[bytes] | None = None
+        self._early: socket.socket | None = None  # our end of a bridge spawned before start()
         self._task: asyncio.Task[None] | None = None
         self._closing = False
 
@@ -123,16 +124,46 @@ class HttpProcess:
     def port(self) -> int:
         return int(self.listener.getsockname()[1])
 
-    def start(self) -> None:
+    def spawn_early(self) -> None:
+        """Start the HTTP process now, before the robot exists: its interpreter and its render
+        worker (GL context, scene) come up while the emulator builds the controller, and its
+        questions wait on the bridge until :meth:`start`. :meth:`discard` undoes it."""
+        ours, theirs = socket.socketpair()
+        try:
+            self._proc = self._spawn(theirs)
+        except BaseException:
+            ours.close()
+            raise
+        finally:
+            theirs.close()
+        self._early = ours
+
+    def discard(self) -> None:
+        """Stop a process that :meth:`spawn_early` started, when start-up failed after it."""
+        proc, self._proc = self._proc, None
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        if self._early is not None:
+            self._early.close()
+            self._early = None
+        self.listener.close()
+
+    def start(self, hub: Hub | None = None) -> None:
+        if hub is not None:
+            self.hub, self.source = hub, HubSource(hub)
         self._task = asyncio.ensure_future(self._run())
 
     async def _run(self) -> None:
         while not self._closing:
-            ours, theirs = socket.socketpair()
-            try:
-                self._proc = self._spawn(theirs)
-            finally:
-                theirs.close()
+            if self._early is not None:
+                ours, self._early = self._early, None
+            else:
+                ours, theirs = socket.socketpair()
+                try:
+                    self._proc = self._spawn(theirs)
+                finally:
+                    theirs.close()
             try:
                 await self._serve(ours)
             finally:
@@ -184,6 +215,7 @@ class HttpProcess:
 
     async def _answer(self, header: dict[str, Any]) -> bytes:
         rid, op = header.get("id"), header.get("op")
+        assert self.source is not None, "answered from start(), which has the hub"
         try:
             if op == "qpos":
                 qpos = await self.source.qpos()
