@@ -420,10 +420,7 @@ class ForceControl:
         lx, ly, lz = (t[:3, 3] - t_fl[:3, 3]).tolist()
         j = jac.copy()
         # the TCP point's linear velocity: v_flange + w x lever, i.e. j_lin -= skew(lever) @ j_rot
-        wx, wy, wz = jac[3], jac[4], jac[5]
-        j[0] -= ly * wz - lz * wy
-        j[1] -= lz * wx - lx * wz
-        j[2] -= lx * wy - ly * wx
+        j[:3] -= np.array(((0.0, -lz, ly), (lz, 0.0, -lx), (-ly, lx, 0.0))) @ jac[3:]
         return t, j
 
     def _motion_pose(self, q: np.ndarray) -> np.ndarray:

@@ -192,6 +192,13 @@ def as_joint_vector(values: JointValues, what: str) -> NDArray[np.float64]:
     Raises:
         ValueError: not six entries, or a NaN / infinity among them.
     """
+    if (  # the controller's own vectors: one check and a copy
+        type(values) is np.ndarray
+        and values.shape == (6,)
+        and values.dtype == np.float64
+        and math.isfinite(float(values.sum()))
+    ):
+        return values.copy()
     v = np.asarray(values, dtype=np.float64).reshape(-1)
     if v.shape != (6,):
         raise ValueError(f"{what} needs 6 joint values, got {v.shape[0]}")
