@@ -21,14 +21,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING, TypeAlias
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
 
 IDENTITY: Mat3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
+FloatVec: TypeAlias = "Sequence[float] | NDArray[np.float64]"
+"""A vector of floats as the layers pass it: a sequence or a float64 numpy vector. For type
+annotations only (a string at run time: this module does not import numpy)."""
 
-def rotvec_to_rows(r: Sequence[float]) -> Mat3:
+
+def rotvec_to_rows(r: FloatVec) -> Mat3:
     """Rodrigues' formula: rotation vector to rotation matrix (row tuples)."""
     rx, ry, rz = float(r[0]), float(r[1]), float(r[2])
     th = math.sqrt(rx * rx + ry * ry + rz * rz)

@@ -46,6 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from rtde_emu.geometry import FloatVec
 from rtde_emu.physics.kinematics import (
     fk_flange,
     fk_tcp,
@@ -134,7 +135,7 @@ class _Piece:
 
 
 def _tcp_matrix_at(
-    model: RobotModel, piece: _Piece, tau: float, tcp: Sequence[float]
+    model: RobotModel, piece: _Piece, tau: float, tcp: FloatVec
 ) -> NDArray[np.float64]:
     m = piece.motion
     if isinstance(m, LinearMotion):
@@ -165,7 +166,7 @@ def _ramps(piece: _Piece) -> tuple[float, float]:
     return float(ts[at_peak[0]]), float(d - ts[at_peak[-1]])
 
 
-def _time_within(model: RobotModel, piece: _Piece, r: float, tcp: Sequence[float]) -> float:
+def _time_within(model: RobotModel, piece: _Piece, r: float, tcp: FloatVec) -> float:
     """Time left on a segment once its TCP comes within ``r`` of the segment's end point."""
     d = piece.motion.duration
     goal = piece.p_end[:3, 3]
@@ -195,7 +196,7 @@ class SequenceMotion:
         q_start: Vec,
         pieces: list[_Piece],
         tool_blend: list[bool],
-        tcp: Sequence[float],
+        tcp: FloatVec,
         warnings: list[str],
         warning_codes: list[tuple[int, int]],
     ) -> None:
@@ -410,9 +411,7 @@ def _plan_piece(model: RobotModel, q: Vec, spec: MoveSpec, tcp_t: tuple[float, .
     return _Piece(spec.kind, motion, 0.0, q.copy(), q_end, p_end)
 
 
-def _overlap(
-    model: RobotModel, piece: _Piece, nxt: _Piece, r: float, tcp: Sequence[float]
-) -> float:
+def _overlap(model: RobotModel, piece: _Piece, nxt: _Piece, r: float, tcp: FloatVec) -> float:
     """How long segment ``nxt`` runs alongside the end of ``piece`` for a blend of radius r."""
     if r <= 0.0 or piece.motion.duration <= 0.0 or nxt.motion.duration <= 0.0:
         return 0.0
@@ -424,9 +423,9 @@ def _overlap(
 
 def plan_sequence(
     model: RobotModel,
-    q_start: Sequence[float],
+    q_start: FloatVec,
     moves: Sequence[MoveSpec],
-    tcp: Sequence[float] = (0, 0, 0, 0, 0, 0),
+    tcp: FloatVec = (0, 0, 0, 0, 0, 0),
 ) -> SequenceMotion:
     """Plan moves to run in order, blending at each target whose radius ``r`` is > 0.
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import mujoco  # type: ignore[import-untyped]
+import mujoco
 
 from rtde_emu.physics.mujoco_plant import MujocoPlant, step_arms
 from rtde_emu.physics.plant import PhysicsError

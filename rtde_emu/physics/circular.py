@@ -33,11 +33,11 @@ along the arc (reachability, joint speed limits, singularities), exactly as for 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
+from rtde_emu.geometry import FloatVec
 from rtde_emu.physics.kinematics import (
     fk_flange,
     matrix_to_rotvec,
@@ -146,14 +146,14 @@ def circle_through(p0: Vec, p1: Vec, p2: Vec) -> tuple[Vec, float, Vec, Vec, Vec
 
 def plan_movec(
     model: RobotModel,
-    q_start: Sequence[float],
-    pose_via: Sequence[float],
-    pose_to: Sequence[float],
+    q_start: FloatVec,
+    pose_via: FloatVec,
+    pose_to: FloatVec,
     a: float,
     v: float,
     r: float = 0.0,
     mode: int = 0,
-    tcp: Sequence[float] = (0, 0, 0, 0, 0, 0),
+    tcp: FloatVec = (0, 0, 0, 0, 0, 0),
 ) -> ArcMotion:
     """movec(pose_via, pose_to, a, v, r, mode): circular arc; see the module docstring.
 

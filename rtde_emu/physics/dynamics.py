@@ -26,12 +26,12 @@ Both are evaluated on demand; nothing here runs on the tick path unless a script
 from __future__ import annotations
 
 import weakref
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from rtde_emu.geometry import FloatVec
 from rtde_emu.physics.kinematic_plant import HANDE_COM_M, HANDE_MASS_KG, LINK_COMS_M
 from rtde_emu.physics.kinematics import fk_frames, jacobian
 from rtde_emu.physics.plant import ARM_JOINT_NAMES
@@ -67,7 +67,7 @@ def _scratch_for(plant: Any, model: Any) -> tuple[Any, Any, list[int]]:
     return entry
 
 
-def _mujoco_state(plant: Any, q: Sequence[float], qd: Sequence[float]) -> tuple[Mat, Mat, Mat]:
+def _mujoco_state(plant: Any, q: FloatVec, qd: FloatVec) -> tuple[Mat, Mat, Mat]:
     import mujoco
 
     model, live = _mujoco_of(plant)  # type: ignore[misc]
@@ -87,12 +87,12 @@ def _mujoco_state(plant: Any, q: Sequence[float], qd: Sequence[float]) -> tuple[
     return m, coriolis, gravity
 
 
-def _frames(model: RobotModel, q: Sequence[float]) -> list[Mat]:
+def _frames(model: RobotModel, q: FloatVec) -> list[Mat]:
     """The base frame followed by DH frames 1..6 (``fk_frames`` starts at frame 1)."""
     return [np.eye(4), *fk_frames(model, q)]
 
 
-def _points(model: RobotModel, q: Sequence[float]) -> list[tuple[int, Mat, float]]:
+def _points(model: RobotModel, q: FloatVec) -> list[tuple[int, Mat, float]]:
     frames = _frames(model, q)
     pts: list[tuple[int, Mat, float]] = []
     for i in range(6):
@@ -103,7 +103,7 @@ def _points(model: RobotModel, q: Sequence[float]) -> list[tuple[int, Mat, float
     return pts
 
 
-def _point_mass_matrix(model: RobotModel, q: Sequence[float]) -> Mat:
+def _point_mass_matrix(model: RobotModel, q: FloatVec) -> Mat:
     frames = _frames(model, q)
     axes = [frames[j][:3, 2] for j in range(6)]
     origins = [frames[j][:3, 3] for j in range(6)]
@@ -118,7 +118,7 @@ def _point_mass_matrix(model: RobotModel, q: Sequence[float]) -> Mat:
     return m
 
 
-def _point_gravity(model: RobotModel, q: Sequence[float]) -> Mat:
+def _point_gravity(model: RobotModel, q: FloatVec) -> Mat:
     frames = _frames(model, q)
     tau = np.zeros(6)
     for j in range(6):
@@ -129,7 +129,7 @@ def _point_gravity(model: RobotModel, q: Sequence[float]) -> Mat:
     return tau
 
 
-def _point_coriolis(model: RobotModel, q: Sequence[float], qd: Sequence[float]) -> Mat:
+def _point_coriolis(model: RobotModel, q: FloatVec, qd: FloatVec) -> Mat:
     qv = np.asarray(q, dtype=float)
     qdv = np.asarray(qd, dtype=float)
     if not np.any(qdv):
@@ -146,10 +146,11 @@ def _point_coriolis(model: RobotModel, q: Sequence[float], qd: Sequence[float]) 
             qdv @ _point_mass_matrix(model, qv + e) @ qdv
             - qdv @ _point_mass_matrix(model, qv - e) @ qdv
         ) / (2 * h)
-    return m_dot @ qdv - 0.5 * grad
+    out: Mat = m_dot @ qdv - 0.5 * grad
+    return out
 
 
-def mass_matrix(plant: object, q: Sequence[float], *, model: RobotModel = UR3E) -> Mat:
+def mass_matrix(plant: object, q: FloatVec, *, model: RobotModel = UR3E) -> Mat:
     """Joint-space inertia matrix M(q) of the arm (6x6, kg m^2)."""
     if _mujoco_of(plant) is not None:
         return _mujoco_state(plant, q, np.zeros(6))[0]
@@ -157,7 +158,7 @@ def mass_matrix(plant: object, q: Sequence[float], *, model: RobotModel = UR3E) 
 
 
 def coriolis_and_centrifugal_torques(
-    plant: object, q: Sequence[float], qd: Sequence[float], *, model: RobotModel = UR3E
+    plant: object, q: FloatVec, qd: FloatVec, *, model: RobotModel = UR3E
 ) -> Mat:
     """``C(q, qd) qd`` (6, Nm): the torques the arm's own motion needs besides M qdd and g."""
     if _mujoco_of(plant) is not None:
@@ -165,7 +166,7 @@ def coriolis_and_centrifugal_torques(
     return _point_coriolis(model, q, qd)
 
 
-def gravity_torques(plant: object, q: Sequence[float], *, model: RobotModel = UR3E) -> Mat:
+def gravity_torques(plant: object, q: FloatVec, *, model: RobotModel = UR3E) -> Mat:
     """Static torques holding the arm against gravity at ``q`` (6, Nm)."""
     if _mujoco_of(plant) is not None:
         return _mujoco_state(plant, q, np.zeros(6))[2]
@@ -182,9 +183,7 @@ def external_joint_torques(plant: object) -> Mat:
     return -np.array(data.qfrc_constraint[dofs])
 
 
-def jacobian_time_derivative(
-    model: RobotModel, q: Sequence[float], qd: Sequence[float], tcp: Sequence[float]
-) -> Mat:
+def jacobian_time_derivative(model: RobotModel, q: FloatVec, qd: FloatVec, tcp: FloatVec) -> Mat:
     """dJ/dt of the TCP Jacobian along the joint velocity ``qd`` (central difference)."""
     qv = np.asarray(q, dtype=float)
     qdv = np.asarray(qd, dtype=float)

@@ -10,11 +10,12 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
 
-from rtde_emu.geometry import rotvec_of, rotvec_to_rows
+from rtde_emu.geometry import FloatVec, rotvec_of, rotvec_to_rows
 from rtde_emu.physics.robots import RobotModel
 
 Mat4 = NDArray[np.float64]
@@ -32,7 +33,7 @@ def _dh_constants(model: RobotModel) -> tuple[NDArray[np.float64], ...]:
     )
 
 
-def dh_stack(model: RobotModel, q: Sequence[float]) -> NDArray[np.float64]:
+def dh_stack(model: RobotModel, q: FloatVec) -> NDArray[np.float64]:
     """The six DH link transforms T_{i-1,i} as one (6, 4, 4) array (built vectorised)."""
     theta0, ca, sa, a, d = _dh_constants(model)
     th = np.asarray(q, dtype=float) + theta0
@@ -53,19 +54,19 @@ def dh_stack(model: RobotModel, q: Sequence[float]) -> NDArray[np.float64]:
     return t
 
 
-def dh_transforms(model: RobotModel, q: Sequence[float]) -> list[Mat4]:
+def dh_transforms(model: RobotModel, q: FloatVec) -> list[Mat4]:
     """Return the six DH link transforms T_{i-1,i} for joint vector ``q``."""
     return list(dh_stack(model, q))
 
 
-def fk_flange(model: RobotModel, q: Sequence[float]) -> Mat4:
+def fk_flange(model: RobotModel, q: FloatVec) -> Mat4:
     """Homogeneous transform of the tool flange (tool0) in the base frame."""
     t = dh_stack(model, q)
     out: Mat4 = t[0] @ t[1] @ t[2] @ t[3] @ t[4] @ t[5]
     return out
 
 
-def fk_frames(model: RobotModel, q: Sequence[float]) -> list[Mat4]:
+def fk_frames(model: RobotModel, q: FloatVec) -> list[Mat4]:
     """Base-frame transforms of DH frames 1..6 (index 1 is the elbow, index 5 the flange)."""
     links = dh_stack(model, q)
     t = links[0]
@@ -76,7 +77,7 @@ def fk_frames(model: RobotModel, q: Sequence[float]) -> list[Mat4]:
     return frames
 
 
-def rotvec_to_matrix(r: Sequence[float]) -> NDArray[np.float64]:
+def rotvec_to_matrix(r: FloatVec) -> NDArray[np.float64]:
     """Rodrigues: axis-angle vector to 3x3 rotation matrix (rtde_emu.geometry)."""
     return np.array(rotvec_to_rows(r))
 
@@ -90,7 +91,7 @@ def matrix_to_rotvec(m: NDArray[np.float64]) -> tuple[float, float, float]:
     )  # fmt: skip
 
 
-def pose_to_matrix(p: Sequence[float]) -> Mat4:
+def pose_to_matrix(p: FloatVec) -> Mat4:
     """URScript pose ``p[x,y,z,rx,ry,rz]`` to a 4x4 transform."""
     t = np.eye(4)
     t[:3, :3] = rotvec_to_matrix(p[3:6])
@@ -105,7 +106,7 @@ def matrix_to_pose(t: Mat4) -> tuple[float, float, float, float, float, float]:
 
 
 def fk_tcp(
-    model: RobotModel, q: Sequence[float], tcp: Sequence[float] = (0, 0, 0, 0, 0, 0)
+    model: RobotModel, q: FloatVec, tcp: FloatVec = (0, 0, 0, 0, 0, 0)
 ) -> tuple[float, float, float, float, float, float]:
     """TCP pose in the base frame for joints ``q`` and TCP offset ``tcp`` (flange frame)."""
     return matrix_to_pose(fk_flange(model, q) @ pose_to_matrix(tcp))
@@ -357,12 +358,12 @@ class _Target:
 @lru_cache(maxsize=64)
 def _tcp_inverse(tcp: tuple[float, ...]) -> Mat4:
     """The inverse of a TCP offset transform (a TCP changes rarely; IK runs every tick)."""
-    inv: Mat4 = np.linalg.inv(pose_to_matrix(tcp))
+    inv = cast(Mat4, np.linalg.inv(pose_to_matrix(tcp)))
     inv.setflags(write=False)
     return inv
 
 
-def _make_target(t_tcp: Mat4, tcp: Sequence[float]) -> tuple[_Target, Mat4]:
+def _make_target(t_tcp: Mat4, tcp: FloatVec) -> tuple[_Target, Mat4]:
     t06 = t_tcp @ _tcp_inverse(tuple(float(v) for v in tcp)) if any(tcp) else t_tcp
     rows = t06[:3].tolist()
     tgt = _Target(
@@ -393,7 +394,7 @@ def _errors(model: RobotModel, q: Sequence[float], tgt: _Target) -> tuple[float,
 
 
 def jacobian(
-    model: RobotModel, q: Sequence[float], tcp: Sequence[float] = (0, 0, 0, 0, 0, 0)
+    model: RobotModel, q: FloatVec, tcp: FloatVec = (0, 0, 0, 0, 0, 0)
 ) -> NDArray[np.float64]:
     """Geometric 6x6 Jacobian of the TCP point in the base frame.
 
@@ -464,8 +465,8 @@ def _dh_rows(model: RobotModel) -> tuple[tuple[float, float, float, float, float
 
 def tcp_readout(
     model: RobotModel,
-    q: Sequence[float],
-    qd: Sequence[float],
+    q: FloatVec,
+    qd: FloatVec,
     tcp: tuple[Sequence[float], Sequence[float]],
 ) -> tuple[Vec6, Vec6, tuple[float, float, float]]:
     """TCP pose, TCP speed and elbow position of one joint state, in one scalar pass.
@@ -549,7 +550,7 @@ def tcp_readout(
     return pose, (vx, vy, vz, wx, wy, wz), elbow
 
 
-def tcp_parts(tcp: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, float, float]]:
+def tcp_parts(tcp: FloatVec) -> tuple[tuple[float, ...], tuple[float, float, float]]:
     """A TCP offset pose as (row-major rotation, translation) for :func:`tcp_readout`."""
     r = rotvec_to_matrix(tcp[3:6])
     return tuple(float(v) for v in r.reshape(-1)), (float(tcp[0]), float(tcp[1]), float(tcp[2]))
@@ -566,7 +567,7 @@ def _pose_residual(t_act: Mat4, t_tgt: Mat4) -> NDArray[np.float64]:
 def _refine(
     model: RobotModel,
     t_tcp: Mat4,
-    tcp: Sequence[float],
+    tcp: FloatVec,
     q0: NDArray[np.float64],
     max_position_error: float,
     max_orientation_error: float,
@@ -626,14 +627,14 @@ def _unwrap(model: RobotModel, q: Sequence[float], q_near: Sequence[float]) -> l
 
 
 def nearest_equivalent(
-    model: RobotModel, q: Sequence[float], q_near: Sequence[float]
+    model: RobotModel, q: FloatVec, q_near: FloatVec
 ) -> NDArray[np.float64] | None:
     """The 2*pi-equivalent of ``q`` nearest ``q_near`` within the joint limits, or None."""
     out = _unwrap(model, [float(x) for x in q], [float(x) for x in q_near])
     return None if out is None else np.array(out)
 
 
-def _as_tcp_matrix(pose_or_t: Sequence[float] | NDArray[np.float64]) -> Mat4:
+def _as_tcp_matrix(pose_or_t: FloatVec) -> Mat4:
     arr = np.asarray(pose_or_t, dtype=np.float64)
     if arr.shape == (4, 4):
         return arr
@@ -645,7 +646,7 @@ def _as_tcp_matrix(pose_or_t: Sequence[float] | NDArray[np.float64]) -> Mat4:
 def _candidates_checked(
     model: RobotModel,
     t_tcp: Mat4,
-    tcp: Sequence[float],
+    tcp: FloatVec,
     q6_free: float,
     max_position_error: float,
     max_orientation_error: float,
@@ -663,7 +664,7 @@ def _candidates_checked(
     rows, _ = _ik_candidates(model, t06, q6_free)
     if q_near is not None:
         n0, n1, n2, n3, n4, n5 = q_near
-        ranked = []
+        ranked: list[tuple[float, int, list[float]]] = []
         for r in rows:
             u = _unwrap(model, r, q_near)
             if u is not None:
@@ -725,7 +726,7 @@ def ik_all(model: RobotModel, t_flange: Mat4, q6_free: float = 0.0) -> list[NDAr
 def _follow_branch(
     model: RobotModel,
     t_tcp: Mat4,
-    tcp: Sequence[float],
+    tcp: FloatVec,
     qn: list[float],
     max_position_error: float,
     max_orientation_error: float,
@@ -757,9 +758,9 @@ def _follow_branch(
 
 def ik_nearest(
     model: RobotModel,
-    pose_or_t: Sequence[float] | NDArray[np.float64],
-    q_near: Sequence[float],
-    tcp: Sequence[float] = (0, 0, 0, 0, 0, 0),
+    pose_or_t: FloatVec,
+    q_near: FloatVec,
+    tcp: FloatVec = (0, 0, 0, 0, 0, 0),
     max_position_error: float = EXACT_POSITION_ERROR,
     max_orientation_error: float = EXACT_ORIENTATION_ERROR,
 ) -> NDArray[np.float64] | None:
@@ -804,7 +805,7 @@ def ik_nearest(
 
 def singularity(
     model: RobotModel,
-    q: Sequence[float],
+    q: FloatVec,
     *,
     shoulder_tol: float = 0.01,
     elbow_tol: float = 0.01,

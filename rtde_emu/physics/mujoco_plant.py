@@ -82,8 +82,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import cast
 
-import mujoco  # type: ignore[import-untyped]
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
@@ -559,7 +560,7 @@ class MujocoPlant:
             tuple(d.actuator_force[self._aa].tolist()),
         )
         self._cache["joints"] = (self._generation, value)
-        return value  # type: ignore[return-value]
+        return value
 
     def joint_positions(self) -> Vector:
         return np.array(self._d.qpos[self._aq])
@@ -621,7 +622,7 @@ class MujocoPlant:
     def arm_collisions(self) -> list[tuple[str, str]]:
         hit = self._cache.get("collisions")
         if hit is not None and hit[0] == self._generation:
-            return list(hit[1])  # type: ignore[call-overload]
+            return list(cast("tuple[tuple[str, str], ...]", hit[1]))
         pairs = self._arm_collisions()
         self._cache["collisions"] = (self._generation, tuple(pairs))
         return pairs
@@ -680,7 +681,7 @@ class MujocoPlant:
         out = np.zeros(6)
         pushed = self._push is not None
         if pushed:
-            out += self._push
+            out += cast(Vector, self._push)
         ncon = d.ncon
         tool = self._tool_geom
         if ncon == 0 or all(tool[g1] == tool[g2] for g1, g2 in d.contact.geom[:ncon].tolist()):
@@ -768,7 +769,7 @@ class MujocoPlant:
         hit = self._cache.get("qpos")
         if hit is not None and hit[0] == self._generation:
             return hit[1]  # type: ignore[return-value]
-        value = self._d.qpos.tobytes()
+        value: bytes = self._d.qpos.tobytes()
         self._cache["qpos"] = (self._generation, value)
         return value
 

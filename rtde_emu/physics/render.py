@@ -77,7 +77,7 @@ class SceneRenderer:
         max_width: int = 1280,
         max_height: int = 960,
     ) -> None:
-        import mujoco  # type: ignore[import-untyped]
+        import mujoco
 
         from rtde_emu.physics.robots import robot_model
         from rtde_emu.physics.scene import cell_from_spec, cell_mjcf, scene_mjcf
@@ -174,7 +174,8 @@ def gradient_magnitude(rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
     gx = (p[:-2, 2:] + 2 * p[1:-1, 2:] + p[2:, 2:]) - (p[:-2, :-2] + 2 * p[1:-1, :-2] + p[2:, :-2])
     gy = (p[2:, :-2] + 2 * p[2:, 1:-1] + p[2:, 2:]) - (p[:-2, :-2] + 2 * p[:-2, 1:-1] + p[:-2, 2:])
     mag = np.hypot(gx, gy) / 4.0
-    return np.clip(mag, 0, 255).astype(np.uint8)
+    out: NDArray[np.uint8] = np.clip(mag, 0, 255).astype(np.uint8)
+    return out
 
 
 def edges(rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:

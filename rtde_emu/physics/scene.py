@@ -34,6 +34,7 @@ import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 from rtde_emu.physics.arm_model import PHYSICS_OPTIONS, arm_mjcf
 from rtde_emu.physics.plant import ARM_JOINT_NAMES
@@ -294,8 +295,11 @@ def cell_from_spec(spec: str) -> tuple[Path, list[CellArm], str]:
     d = json.loads(spec)
     arms = [
         CellArm(
-            robot_model(a["robot"]), a["name"], tuple(float(v) for v in a["pos"]), float(a["yaw"])
-        )  # type: ignore[arg-type]
+            robot_model(a["robot"]),
+            a["name"],
+            cast("tuple[float, float, float]", tuple(float(v) for v in a["pos"])),
+            float(a["yaw"]),
+        )
         for a in d["arms"]
     ]
     return Path(d["scene"]), arms, str(d["me"])

@@ -39,11 +39,12 @@ as for the other motions.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
 
+from rtde_emu.geometry import FloatVec
 from rtde_emu.physics.kinematics import (
     fk_flange,
     ik_nearest,
@@ -64,7 +65,7 @@ _EPS = 1e-12
 _CONDITION_LIMIT = 1e8
 
 
-def _vec(values: Sequence[float] | Vec, what: str) -> Vec:
+def _vec(values: FloatVec, what: str) -> Vec:
     v = np.asarray(values, dtype=np.float64).reshape(-1)
     if v.shape != (6,) or not np.all(np.isfinite(v)):
         raise ValueError(f"{what} needs 6 finite values")
@@ -97,11 +98,11 @@ def _toward_norm(current: Vec, target: Vec, max_step: float) -> Vec:
     return current + diff * (max_step / n)
 
 
-def _joint_speeds(model: RobotModel, q: Vec, tcp: Sequence[float], twist: Vec, what: str) -> Vec:
+def _joint_speeds(model: RobotModel, q: Vec, tcp: FloatVec, twist: Vec, what: str) -> Vec:
     j = jacobian(model, q, tcp)
     if np.linalg.cond(j) > _CONDITION_LIMIT:
         raise MotionError(f"{what}: the robot is at a singularity")
-    qd: Vec = np.linalg.solve(j, twist)
+    qd = cast(Vec, np.linalg.solve(j, twist))
     over = np.abs(qd) / np.asarray(model.qd_max)
     if float(np.max(over)) > 1.0 + 1e-9:
         k = int(np.argmax(over))
@@ -112,7 +113,7 @@ def _joint_speeds(model: RobotModel, q: Vec, tcp: Sequence[float], twist: Vec, w
 class _Streaming:
     """Common state of the streaming motions: the setpoint, time and the speed slider."""
 
-    def __init__(self, model: RobotModel, q: Sequence[float], qd: Sequence[float]) -> None:
+    def __init__(self, model: RobotModel, q: FloatVec, qd: FloatVec) -> None:
         self._model = model
         self._q = _vec(q, "start q")
         self._qd = _vec(qd, "start qd")
@@ -151,16 +152,14 @@ class _Streaming:
 class SpeedJointMotion(_Streaming):
     """speedj: ramp the joint velocity to a target and hold it (see the module docstring)."""
 
-    def __init__(
-        self, q: Sequence[float], qd: Sequence[float], *, model: RobotModel = UR3E
-    ) -> None:
+    def __init__(self, q: FloatVec, qd: FloatVec, *, model: RobotModel = UR3E) -> None:
         super().__init__(model, q, qd)
         self._target = np.zeros(6)
         self._a = 1.0
         self._hold_until: float | None = None  # None: until the target speed is reached
         self._stopping = False
 
-    def command(self, qd: Sequence[float], a: float, t: float = 0.0) -> None:
+    def command(self, qd: FloatVec, a: float, t: float = 0.0) -> None:
         """A new speedj(qd, a, t): ``a`` rad/s^2 (leading joint), ``t`` s (0: until reached)."""
         target = _vec(qd, "speedj qd")
         if not (a > 0 and math.isfinite(a)):
@@ -206,10 +205,10 @@ class SpeedLinearMotion(_Streaming):
 
     def __init__(
         self,
-        q: Sequence[float],
-        qd: Sequence[float],
+        q: FloatVec,
+        qd: FloatVec,
         *,
-        tcp: Sequence[float] = (0, 0, 0, 0, 0, 0),
+        tcp: FloatVec = (0, 0, 0, 0, 0, 0),
         model: RobotModel = UR3E,
     ) -> None:
         super().__init__(model, q, qd)
@@ -221,9 +220,7 @@ class SpeedLinearMotion(_Streaming):
         self._hold_until: float | None = None
         self._stopping = False
 
-    def command(
-        self, xd: Sequence[float], a: float, t: float = 0.0, a_rot: float | None = None
-    ) -> None:
+    def command(self, xd: FloatVec, a: float, t: float = 0.0, a_rot: float | None = None) -> None:
         """A new speedl(xd, a, t, aRot): xd = (vx, vy, vz, wx, wy, wz) in the base frame."""
         target = _vec(xd, "speedl xd")
         if not (a > 0 and math.isfinite(a)):
@@ -274,9 +271,7 @@ class SpeedLinearMotion(_Streaming):
 class ServoJointMotion(_Streaming):
     """servoj: follow a stream of joint targets (simplified law, see the module docstring)."""
 
-    def __init__(
-        self, q: Sequence[float], qd: Sequence[float], *, model: RobotModel = UR3E
-    ) -> None:
+    def __init__(self, q: FloatVec, qd: FloatVec, *, model: RobotModel = UR3E) -> None:
         super().__init__(model, q, qd)
         self._target = self._q.copy()
         self._target_v = np.zeros(6)
@@ -284,7 +279,7 @@ class ServoJointMotion(_Streaming):
         self._tau = 0.1
         self._fresh_until = 0.0
 
-    def command(self, q: Sequence[float], t: float, lookahead_time: float, gain: float) -> None:
+    def command(self, q: FloatVec, t: float, lookahead_time: float, gain: float) -> None:
         """A new servoj target ``q``, valid for ``t`` s, with UR's lookahead_time and gain."""
         target = _vec(q, "servoj q")
         if not (0.03 - 1e-9 <= lookahead_time <= 0.2 + 1e-9):
@@ -336,10 +331,10 @@ class ServoLinearMotion(_Streaming):
 
     def __init__(
         self,
-        q: Sequence[float],
-        qd: Sequence[float],
+        q: FloatVec,
+        qd: FloatVec,
         *,
-        tcp: Sequence[float] = (0, 0, 0, 0, 0, 0),
+        tcp: FloatVec = (0, 0, 0, 0, 0, 0),
         model: RobotModel = UR3E,
     ) -> None:
         super().__init__(model, q, qd)
@@ -353,7 +348,7 @@ class ServoLinearMotion(_Streaming):
     def _pose(self) -> NDArray[np.float64]:
         return fk_flange(self._model, self._q) @ self._tcp_m
 
-    def command(self, pose: Sequence[float], a: float, v: float) -> None:
+    def command(self, pose: FloatVec, a: float, v: float) -> None:
         """A new servoc(pose, a, v) target; the pose must be reachable."""
         goal = pose_to_matrix(_vec(pose, "servoc pose"))
         if not (a > 0 and v > 0 and math.isfinite(a) and math.isfinite(v)):

@@ -69,14 +69,14 @@ from __future__ import annotations
 import atexit
 import math
 import weakref
-from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Protocol, cast, runtime_checkable
 
 import numpy as np
 import ruckig
 from numpy.typing import NDArray
 
+from rtde_emu.geometry import FloatVec
 from rtde_emu.physics.kinematics import (
     fk_flange,
     ik_all,
@@ -137,7 +137,8 @@ SAFETY_SPEED_MARGIN = 11.0 * math.pi / 180.0
 
 def safety_speed_limits(model: RobotModel) -> NDArray[np.float64]:
     """The default safety joint speed limits (rad/s) a linear move is checked against."""
-    return np.asarray(model.qd_max) + SAFETY_SPEED_MARGIN
+    limits: NDArray[np.float64] = np.asarray(model.qd_max) + SAFETY_SPEED_MARGIN
+    return limits
 
 
 @runtime_checkable
@@ -415,7 +416,7 @@ class JointMotion:
             self._q_end = None
 
 
-def check_joint_limits(model: RobotModel, q: Sequence[float], what: str) -> None:
+def check_joint_limits(model: RobotModel, q: FloatVec, what: str) -> None:
     """Raise MotionError when ``q`` leaves the joint position limits (wrist 3 may be unlimited)."""
     for j in range(6):
         if j == 5 and model.wrist3_unlimited:
@@ -438,12 +439,12 @@ def _joint_caps(model: RobotModel, u: Vec, v: float, a: float) -> tuple[float, f
 
 
 def plan_movej(
-    q_start: Sequence[float],
-    q_goal: Sequence[float],
+    q_start: FloatVec,
+    q_goal: FloatVec,
     a: float,
     v: float,
     t: float = 0.0,
-    qd_start: Sequence[float] | None = None,
+    qd_start: FloatVec | None = None,
     *,
     model: RobotModel = UR3E,
 ) -> JointMotion:
@@ -506,7 +507,7 @@ def plan_movej(
     )
 
 
-def plan_stop(q: Sequence[float], qd: Sequence[float], a: float) -> JointMotion:
+def plan_stop(q: FloatVec, qd: FloatVec, a: float) -> JointMotion:
     """stopj(a) from a bare joint state: decelerate along ``qd`` until rest, leading joint at a."""
     _check_positive("stopj", a=a)
     q0 = np.asarray(q, dtype=np.float64).copy()
@@ -543,7 +544,7 @@ class LinearMotion:
         dw: Vec,
         length: float,
         segment: _Segment,
-        tcp: Sequence[float],
+        tcp: FloatVec,
         unit_accel: float,
         q_end: Vec | None,
     ) -> None:
@@ -635,7 +636,7 @@ class LinearMotion:
         self._t = t_new
         return out
 
-    def follow(self, t: float, q: Sequence[float], qd: Sequence[float]) -> None:
+    def follow(self, t: float, q: FloatVec, qd: FloatVec) -> None:
         """Move the plan's clock to ``t`` with a setpoint solved elsewhere (blends).
 
         The next ``step`` continues from ``q`` (IK nearest it, jump check against it).
@@ -669,7 +670,7 @@ class LinearMotion:
         else:
             twist = self.unit_twist(s) * (sd * scale)
             try:
-                qd = np.linalg.solve(jacobian(self._model, q, self._tcp), twist)
+                qd = cast(Vec, np.linalg.solve(jacobian(self._model, q, self._tcp), twist))
             except np.linalg.LinAlgError:
                 qd = (q - self._q) / dt if dt > 0.0 else np.zeros(6)
         qdd = (qd - self._qd) / dt if dt > 0.0 else np.zeros(6)
@@ -730,7 +731,7 @@ def jump_error(
 
 
 def beyond_limits(
-    model: RobotModel, t_tcp: NDArray[np.float64], q_near: Vec, tcp: Sequence[float]
+    model: RobotModel, t_tcp: NDArray[np.float64], q_near: Vec, tcp: FloatVec
 ) -> int | None:
     """The limited joint that the IK branch continuing from ``q_near`` would push out of range.
 
@@ -775,7 +776,7 @@ def _follow_finely(
     q: Vec,
     s_from: float,
     s_to: float,
-    tcp: Sequence[float],
+    tcp: FloatVec,
     depth: int = 0,
 ) -> Vec | None:
     """The joints at path position ``s_to``, followed from ``q`` at ``s_from`` by halving the
@@ -868,12 +869,12 @@ def _path_check(
 
 def plan_movel(
     model: RobotModel,
-    q_start: Sequence[float],
-    pose_goal: Sequence[float],
+    q_start: FloatVec,
+    pose_goal: FloatVec,
     a: float,
     v: float,
     t: float = 0.0,
-    tcp: Sequence[float] = (0, 0, 0, 0, 0, 0),
+    tcp: FloatVec = (0, 0, 0, 0, 0, 0),
     *,
     what: str = "movel",
 ) -> LinearMotion:
@@ -934,10 +935,10 @@ def plan_movel(
 
 def plan_stopl(
     model: RobotModel,
-    q: Sequence[float],
-    qd: Sequence[float],
+    q: FloatVec,
+    qd: FloatVec,
     a: float,
-    tcp: Sequence[float] = (0, 0, 0, 0, 0, 0),
+    tcp: FloatVec = (0, 0, 0, 0, 0, 0),
 ) -> LinearMotion:
     """stopl(a) from a bare joint state: keep the current TCP twist's direction, decelerate at a.
 
@@ -972,12 +973,12 @@ def plan_stopl(
 
 def plan_movep(
     model: RobotModel,
-    q_start: Sequence[float],
-    pose_goal: Sequence[float],
+    q_start: FloatVec,
+    pose_goal: FloatVec,
     a: float,
     v: float,
     r: float = 0.0,
-    tcp: Sequence[float] = (0, 0, 0, 0, 0, 0),
+    tcp: FloatVec = (0, 0, 0, 0, 0, 0),
 ) -> LinearMotion:
     """movep(pose, a, v, r): a move at constant tool speed ``v`` [m/s], ramps at ``a`` [m/s^2].
 

@@ -426,7 +426,7 @@ def find_command(line: str, version: tuple[int, int] | None = None) -> Command |
     """
     text = line.strip()
     lowered = text.lower()
-    known = None if version is None else _known_at(tuple(version))  # type: ignore[arg-type]
+    known = None if version is None else _known_at(tuple(version))
     for name, spec in _BY_LENGTH:
         exact = lowered == name
         if not exact and not (spec.arg is not ArgKind.NONE and lowered.startswith(name + " ")):

@@ -47,7 +47,7 @@ from __future__ import annotations
 import enum
 import math
 import struct
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 from rtde_emu.protocol._buffer import ReceiveBuffer
@@ -867,7 +867,7 @@ def state_packages(
         ),
         PackageType.SINGULARITY_INFO: (0, 0),
     }
-    variants = {
+    variants: dict[int, int] = {
         PackageType.ROBOT_MODE_DATA: layout.robot_mode_size,
         PackageType.ADDITIONAL_INFO: layout.additional_info_size,
     }
@@ -882,7 +882,9 @@ def state_packages(
     )
 
 
-_ROBOT_MODE_VALUES = {
+_ROBOT_MODE_VALUES: dict[
+    int, Callable[[tuple[float | int | bool, ...]], tuple[float | int | bool, ...]]
+] = {
     47: lambda mode: (*mode, 0),
     46: lambda mode: mode,
     38: lambda mode: mode[:-1],
@@ -1015,7 +1017,7 @@ def _decode_robot_message(body: bytes) -> PrimaryMessage:
         _need(p, 1 + n + _VERSION_NUMBERS.size, "version")
         major, minor, bugfix, build = _VERSION_NUMBERS.unpack_from(p, 1 + n)
         return VersionMessage(
-            **common,  # type: ignore[arg-type]
+            **common,
             project_name=_text(p[1 : 1 + n]),
             major=major,
             minor=minor,
@@ -1024,7 +1026,7 @@ def _decode_robot_message(body: bytes) -> PrimaryMessage:
             build_date=_text(p[1 + n + _VERSION_NUMBERS.size :]),
         )
     if rtype == RobotMessageType.TEXT:
-        return TextMessage(**common, text=_text(p))  # type: ignore[arg-type]
+        return TextMessage(**common, text=_text(p))
     if rtype == RobotMessageType.RUNTIME_EXCEPTION:
         _need(p, _RUNTIME.size, "runtime exception")
         line, column = _RUNTIME.unpack_from(p)
@@ -1032,14 +1034,14 @@ def _decode_robot_message(body: bytes) -> PrimaryMessage:
             **common,
             line=line,
             column=column,
-            text=_text(p[_RUNTIME.size :]),  # type: ignore[arg-type]
+            text=_text(p[_RUNTIME.size :]),
         )
     if rtype == RobotMessageType.KEY:
         _need(p, _KEY.size, "key")
         code, arg, n = _KEY.unpack_from(p)
         _need(p, _KEY.size + n, "key")
         return KeyMessage(
-            **common,  # type: ignore[arg-type]
+            **common,
             code=code,
             argument=arg,
             title=_text(p[_KEY.size : _KEY.size + n]),
@@ -1049,7 +1051,7 @@ def _decode_robot_message(body: bytes) -> PrimaryMessage:
         _need(p, _SAFETY.size, "safety mode")
         code, arg, mode, dtype, data = _SAFETY.unpack_from(p)
         return SafetyModeMessage(
-            **common,  # type: ignore[arg-type]
+            **common,
             code=code,
             argument=arg,
             safety_mode=mode,
@@ -1061,7 +1063,7 @@ def _decode_robot_message(body: bytes) -> PrimaryMessage:
         rid, rtyp, warning, error, blocking, n = _POPUP.unpack_from(p)
         _need(p, _POPUP.size + n, "popup")
         return PopupMessage(
-            **common,  # type: ignore[arg-type]
+            **common,
             request_id=rid,
             requested_type=rtyp,
             warning=warning,
@@ -1074,7 +1076,7 @@ def _decode_robot_message(body: bytes) -> PrimaryMessage:
         _need(p, _ERROR.size, "error code")
         code, arg, level, dtype, data = _ERROR.unpack_from(p)
         return ErrorCodeMessage(
-            **common,  # type: ignore[arg-type]
+            **common,
             code=code,
             argument=arg,
             report_level=level,
@@ -1082,7 +1084,7 @@ def _decode_robot_message(body: bytes) -> PrimaryMessage:
             data=data,
             text=_text(p[_ERROR.size :]),
         )
-    return UnknownRobotMessage(**common, robot_message_type=rtype, payload=p)  # type: ignore[arg-type]
+    return UnknownRobotMessage(**common, robot_message_type=rtype, payload=p)
 
 
 @dataclass
@@ -1130,4 +1132,4 @@ def decode_all(data: bytes) -> list[PrimaryMessage]:
         ev = parser.next_event()
         if ev is NEED_DATA:
             return out
-        out.append(ev)  # type: ignore[arg-type]
+        out.append(ev)

@@ -112,7 +112,7 @@ class RtdeField:
         """The version-table row of this variable (``versions.py``)."""
         return Since(cb3=self.cb3, e_series=self.since)
 
-    def available(self, version: Version | None) -> bool:
+    def available(self, version: tuple[int, ...] | None) -> bool:
         """Whether software ``version`` knows the variable (``None``: every version)."""
         return version is None or self.availability.available(version)
 
