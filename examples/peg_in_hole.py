@@ -13,12 +13,12 @@ through the Robotiq socket on port 63352, as on a real UR3e with a Robotiq Hand-
 """
 
 import math
-import socket
 import sys
 import time
 
 import rtde_control
 import rtde_receive
+from hande_socket import Gripper
 
 ROBOT_IP = sys.argv[1] if len(sys.argv) > 1 else "127.0.0.1"
 
@@ -37,36 +37,6 @@ PITCH = 0.0008  # spiral: radius growth per turn (below the 1 mm clearance, so n
 TANGENTIAL = 0.008  # spiral: tool speed along the path, m/s
 DROP = 0.004  # the peg is in when the tool has sunk this far below the block's top
 SEARCH_S = 30.0  # give up after this long
-
-
-class Gripper:
-    """The Robotiq Hand-E, through the gripper's socket server on the robot (port 63352)."""
-
-    def __init__(self, ip: str) -> None:
-        self.sock = socket.create_connection((ip, 63352), timeout=2.0)
-
-    def command(self, text: str) -> str:
-        self.sock.sendall(text.encode() + b"\n")
-        return self.sock.recv(1024).decode().strip()
-
-    def get(self, name: str) -> int:
-        return int(self.command("GET " + name).split()[1])
-
-    def activate(self) -> None:
-        self.command("SET ACT 1")
-        self.command("SET GTO 1")
-        while self.get("STA") != 3:  # 3: activation finished
-            time.sleep(0.1)
-
-    def move(self, position: int, force: int = 100) -> int:
-        """Go to ``position`` (0 open .. 255 closed); returns OBJ (2: holding an object)."""
-        self.command(f"SET FOR {force}")
-        self.command("SET SPE 128")
-        self.command(f"SET POS {position}")
-        time.sleep(0.1)
-        while (obj := self.get("OBJ")) == 0:  # 0: still moving
-            time.sleep(0.05)
-        return obj
 
 
 def spiral_search(

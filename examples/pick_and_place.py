@@ -9,11 +9,10 @@ The arm moves with ur_rtde (pip install ur-rtde), the Hand-E gripper is driven t
 Robotiq socket on port 63352, exactly as on a real UR3e with a Robotiq Hand-E.
 """
 
-import socket
 import sys
-import time
 
 import rtde_control
+from hande_socket import Gripper
 
 ROBOT_IP = sys.argv[1] if len(sys.argv) > 1 else "127.0.0.1"
 
@@ -23,36 +22,6 @@ TARGET = [-0.22, -0.18]  # x, y of the centre of the green place area
 GRIP_Z = 0.008  # fingertips 8 mm above the table: the pads cover the 30 mm cube
 SAFE_Z = 0.12  # height for moving around
 SPEED, ACCEL = 0.25, 1.2  # m/s, m/s^2
-
-
-class Gripper:
-    """The Robotiq Hand-E, through the gripper's socket server on the robot (port 63352)."""
-
-    def __init__(self, ip: str) -> None:
-        self.sock = socket.create_connection((ip, 63352), timeout=2.0)
-
-    def command(self, text: str) -> str:
-        self.sock.sendall(text.encode() + b"\n")
-        return self.sock.recv(1024).decode().strip()
-
-    def get(self, name: str) -> int:
-        return int(self.command("GET " + name).split()[1])
-
-    def activate(self) -> None:
-        self.command("SET ACT 1")
-        self.command("SET GTO 1")
-        while self.get("STA") != 3:  # 3: activation finished
-            time.sleep(0.1)
-
-    def move(self, position: int, force: int = 100) -> int:
-        """Go to ``position`` (0 open .. 255 closed); returns OBJ (2: holding an object)."""
-        self.command(f"SET FOR {force}")
-        self.command("SET SPE 128")
-        self.command(f"SET POS {position}")
-        time.sleep(0.1)
-        while (obj := self.get("OBJ")) == 0:  # 0: still moving
-            time.sleep(0.05)
-        return obj
 
 
 robot = rtde_control.RTDEControlInterface(ROBOT_IP)

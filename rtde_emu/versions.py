@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from typing import TypeVar
 
 __all__ = [
     "DEFAULT_VERSIONS",
@@ -56,6 +57,7 @@ __all__ = [
 ]
 
 Version = tuple[int, ...]
+_T = TypeVar("_T")
 
 
 class VersionError(ValueError):
@@ -153,11 +155,7 @@ def _v3(version: Version) -> Version:
 
 def e_series_equivalent(version: Version) -> Version:
     """The 5.x release a PolyScope X ``version`` carries the features of."""
-    found: Version = POLYSCOPE_X_TRACKS[0][1]
-    for px, e5 in POLYSCOPE_X_TRACKS:
-        if _v3(version) >= px:
-            found = e5
-    return found
+    return _at(POLYSCOPE_X_TRACKS, version)
 
 
 _UNSET: Version = (-1,)
@@ -219,13 +217,19 @@ classes (shared notes §3.3). The e-series emulation sends 1220 from 5.0 on: the
 which 1116 became 1220 is not documented, and every 5.x client reads the size field."""
 
 
-def realtime_length(version: Version) -> int:
+def _at(table: tuple[tuple[Version, _T], ...], version: Version) -> _T:
+    """The value of the last row of ``table`` (first versions, in order) at or below
+    ``version``; the first row's below them all."""
     v = _v3(version)
-    length = _REALTIME_LENGTHS[0][1]
-    for since, n in _REALTIME_LENGTHS:
+    found = table[0][1]
+    for since, value in table:
         if v >= since:
-            length = n
-    return length
+            found = value
+    return found
+
+
+def realtime_length(version: Version) -> int:
+    return _at(_REALTIME_LENGTHS, version)
 
 
 @dataclass(frozen=True, slots=True)
@@ -264,10 +268,7 @@ def primary_layout(version: Version, *, urx_compat: bool = False) -> PrimaryLayo
     v = _v3(version)
     if generation_of(v) is Generation.POLYSCOPE_X:
         v = e_series_equivalent(v)
-    layout = _PRIMARY[0][1]
-    for since, lay in _PRIMARY:
-        if v >= since:
-            layout = lay
+    layout = _at(_PRIMARY, v)
     if urx_compat and layout.robot_mode_size == 47:
         layout = PrimaryLayout(layout.order, 46, layout.additional_info_size)
     return layout
@@ -284,9 +285,4 @@ from Robot API 3.1.4, "PolyScope 10.12.0 or higher"; the other numbers are infer
 
 
 def robot_api_version(version: Version) -> str:
-    v = _v3(version)
-    found = _ROBOT_API[0][1]
-    for since, api in _ROBOT_API:
-        if v >= since:
-            found = api
-    return found
+    return _at(_ROBOT_API, version)
