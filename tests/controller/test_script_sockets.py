@@ -20,6 +20,7 @@ from rtde_emu.script.builtins import (
     parse_string,
     parse_var,
 )
+from rtde_emu.script.builtins.interfaces_sockets import SOCKET_OPEN_MIN_S
 from rtde_emu.state import MessageKind, RuntimeState
 
 
@@ -237,3 +238,33 @@ def test_parsers_never_raise_on_random_bytes(data: bytes) -> None:
     for parse, _, _ in CASES:
         got = parse(data)
         assert got is None or 0 < got[0] <= len(data)
+
+
+def test_sockets_opened_in_a_row_reach_the_peer_10_ms_apart(server: socket.socket) -> None:
+    # UR's client library opens its trajectory, command and reverse sockets in a row and uses
+    # the first as soon as the last is up: each socket_open takes controller time
+    with socket.create_server(("127.0.0.1", 0)) as second:
+        second.settimeout(5.0)
+        c = Controller(KinematicPlant())
+        _running.append(c)
+        c.load_script(
+            f'def p():\n  socket_open("127.0.0.1", {_port(server)}, "a")\n'
+            f'  socket_open("127.0.0.1", {_port(second)}, "b")\n  textmsg("both")\nend\n'
+        )
+        server.setblocking(False)
+        second.setblocking(False)
+        first_at = second_at = None
+        for tick in range(20):
+            c.tick()
+            for srv, at in ((server, "first"), (second, "second")):
+                try:
+                    srv.accept()[0].close()
+                except BlockingIOError:
+                    continue
+                if at == "first" and first_at is None:
+                    first_at = tick
+                if at == "second" and second_at is None:
+                    second_at = tick
+        assert first_at is not None and second_at is not None
+        assert (second_at - first_at) * 0.002 >= SOCKET_OPEN_MIN_S
+        assert "both" in _texts(c)

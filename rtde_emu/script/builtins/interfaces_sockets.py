@@ -19,6 +19,13 @@ from rtde_emu.script.values import is_number, to_bool, to_float, to_int, to_text
 
 SOCKET_TIMEOUT_S = 2.0
 """Default timeout of socket_open and of the socket reads (script manual: 2 s)."""
+SOCKET_OPEN_MIN_S = 0.010
+"""Least time a ``socket_open`` takes, even to a loopback peer that connects at once. The
+controller opens sockets outside its real-time loop; UR does not publish how long that takes,
+and 10 ms is the emulator's choice. Clients rely on its order: UR's client library's script
+opens its trajectory, command and reverse sockets in a row, and its tests write trajectory
+points as soon as the reverse socket is up, which fails if the library's trajectory server has
+not yet taken its connection (seen on a loaded machine with a one-tick socket_open)."""
 SOCKET_MAX_VALUES = 30
 """Most values one socket_read_ascii_float / _binary_integer / _byte_list call may read."""
 
@@ -65,17 +72,18 @@ def _socket_open(api: RobotApi, a: Args) -> Generator[None, None, bool]:
     port = to_int(a[1], "port")
     name = _socket_name(a[2])
     api.socket_open(address, port, name)
-    ticks = sleep_ticks(SOCKET_TIMEOUT_S, api.get_steptime())
-    for _ in range(ticks + 1):
+    step = api.get_steptime()
+    ticks = sleep_ticks(SOCKET_TIMEOUT_S, step)
+    least = sleep_ticks(SOCKET_OPEN_MIN_S, step)
+    for k in range(ticks + 1):
         # socket_open takes controller time even when the connect completes at once (a
         # loopback peer): a program that opens several sockets in a row reaches the next one
-        # a tick later, as on the controller, so the peer has seen the first one accepted
-        # before the second arrives (UR's client library relies on this order).
+        # SOCKET_OPEN_MIN_S later, so the peer has taken the first before the second arrives
         yield
         state = api.socket_status(name)
-        if state == "open":
+        if state == "open" and k + 1 >= least:
             return True
-        if state != "connecting":
+        if state not in ("open", "connecting"):
             return False
     api.socket_close(name)
     return False
