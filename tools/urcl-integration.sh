@@ -23,7 +23,8 @@
 #                 with ROBOT_MODEL). Sets URCL_MODEL, URSIM_VERSION and the programs folder. Every
 #                 generation: CB3 (3.x, programs/cb3), e-series (5.x) and PolyScope X (10.x: no dashboard,
 #                 the Robot API on port 80). `URCL_ROW=list` prints the matrix; `URCL_ROW=all` runs the seven
-#                 run_tests rows one after the other (each with its own emulator) and prints one table.
+#                 run_tests rows one after the other (each with its own emulator) and prints one table;
+#                 several rows separated by spaces run the same way.
 #   URCL_MODEL    robot model as start_ursim.sh -m takes it (default: ROBOT_MODEL if set, else ur3e); given to
 #                 the emulator as --robot MODEL when the emulator has that option (probed in --help); without
 #                 it only ur3e (the emulator's arm) can run.
@@ -87,12 +88,13 @@ if [ "${URCL_ROW:-}" = list ]; then
   printf '%-12s %-16s %s\n' job row programs; for r in "${ci_matrix[@]}"; do printf '%-12s %-16s %s\n' $r; done
   exit 0
 fi
-if [ "${URCL_ROW:-}" = all ]; then
-  # the seven run_tests rows of UR's CI, one after the other, then one table
+if [ "${URCL_ROW:-}" = all ] || [[ "${URCL_ROW:-}" == *" "* ]]; then
+  # the seven run_tests rows of UR's CI (or the rows listed), one after the other, then one table
   all_out=$(mktemp -d); all_rc=0; lines=()
   for r in "${ci_matrix[@]}"; do
     read -r j name folder <<<"$r"
-    [ "$j" = run_tests ] || continue
+    if [ "$URCL_ROW" = all ]; then [ "$j" = run_tests ] || continue
+    else [[ " $URCL_ROW " == *" $name "* ]] || continue; fi
     echo "== $name"
     URCL_ROW="$name" "$0" "$@" >"$all_out/$name.log" 2>&1 || all_rc=1
     sums=$(grep -E "^[0-9]+ passed, [0-9]+ failed, [0-9]+ skipped" "$all_out/$name.log" | tail -1)
