@@ -30,7 +30,7 @@ from __future__ import annotations
 import socket
 import time
 
-from rtde_emu.controller.script_sockets import resolve_loopback
+from rtde_emu.controller.script_sockets import client_socket, resolve_loopback
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 50002
@@ -83,7 +83,7 @@ def request_program(host: str, port: int) -> str:
         return failure_script(host, port, resolved)
     addr, family = resolved
     try:
-        with socket.socket(family, socket.SOCK_STREAM) as sock:
+        with client_socket(family) as sock:
             sock.settimeout(CONNECT_TIMEOUT_S)
             sock.connect((addr, port))
             sock.sendall(REQUEST)

@@ -42,6 +42,8 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from rtde_emu.controller.script_sockets import client_socket
+
 log = logging.getLogger(__name__)
 
 DEFAULT_FREQUENCY_HZ = 10.0
@@ -336,7 +338,7 @@ class ModbusClient:
             return link
         if time.monotonic() < link.retry_at:
             return None
-        sock = socket.socket(family, socket.SOCK_STREAM)
+        sock = client_socket(family)
         try:
             sock.settimeout(CONNECT_TIMEOUT_S)
             sock.connect((host, port))

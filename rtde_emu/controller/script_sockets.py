@@ -55,6 +55,22 @@ class _Conn:
         self.tx = bytearray()
 
 
+def client_socket(family: int) -> socket.socket:
+    """A TCP socket for a connection the robot makes (URScript sockets, Modbus, the External
+    Control fetch), with ``SO_REUSEADDR``.
+
+    On a real cell the controller is another host. Here it shares the machine's port space
+    with its clients, and its connection's local port is an ephemeral one, which may be a port
+    a client will listen on later (Linux hands out 32768-60999, UR's client library listens on
+    50001-50004). Without ``SO_REUSEADDR`` on both sides that client's ``bind`` then fails for
+    as long as the robot's connection lasts (seen: UR's suite unable to bind 50004 for 3 min);
+    with it, the bind succeeds and both work.
+    """
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    return sock
+
+
 def resolve_loopback(address: str, own_host: str | None) -> tuple[str, int] | str:
     """``(host, family)`` to connect to, or the reason the address is refused."""
     name = address.strip()
@@ -102,7 +118,7 @@ class ScriptSockets:
                         MAX_SOCKETS)  # fmt: skip
             return
         host, family = target
-        sock = socket.socket(family, socket.SOCK_STREAM)
+        sock = client_socket(family)
         sock.setblocking(False)
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         err = sock.connect_ex((host, port))

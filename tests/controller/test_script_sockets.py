@@ -268,3 +268,18 @@ def test_sockets_opened_in_a_row_reach_the_peer_10_ms_apart(server: socket.socke
         assert first_at is not None and second_at is not None
         assert (second_at - first_at) * 0.002 >= SOCKET_OPEN_MIN_S
         assert "both" in _texts(c)
+
+
+def test_a_robot_connection_does_not_keep_a_client_from_listening_on_its_local_port(
+    server: socket.socket,
+) -> None:
+    # the robot's connection gets an ephemeral local port; a client of the same machine that
+    # later listens there (UR's client library: 50001-50004, SO_REUSEADDR) must be able to
+    c = _start(f'def p():\n  socket_open("127.0.0.1", {_port(server)}, "s")\n  sleep(5)\nend\n')
+    conn = _accept(c, server)
+    local_port = conn.getpeername()[1]  # the robot's side of the connection
+    with socket.socket() as listener:
+        listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        listener.bind(("0.0.0.0", local_port))
+        listener.listen()
+    conn.close()
