@@ -49,6 +49,9 @@ FLOAT = (
     "    sync()\n  end\nend\n"
 )
 FREEDRIVE = "def b():\n  freedrive_mode()\n  while True:\n    sync()\n  end\nend\n"
+FREEDRIVE_Z = (  # only z free: the x push moves nothing, the arm holds as under position control
+    "def b():\n  freedrive_mode(freeAxes=[0,0,1,0,0,0])\n  while True:\n    sync()\n  end\nend\n"
+)
 TORQUE = (
     "def b():\n  while True:\n    direct_torque([0,0,0,0,0,0], friction_comp=True)\n  end\nend\n"
 )
@@ -84,7 +87,16 @@ def main() -> None:
         "position, pushed (servoj)": (_controller(SERVO_HOLD, PUSH), PUSH, None),
         "force mode, free air": (_controller(FLOAT, None), None, free),
         "force mode 10 N on the table": (_controller(PRESS, None), None, free),
-        "freedrive + push": (_controller(FREEDRIVE, PUSH), PUSH, "position, pushed (servoj)"),
+        "freedrive, z free, x push": (
+            _controller(FREEDRIVE_Z, PUSH),
+            PUSH,
+            "position, pushed (servoj)",
+        ),
+        "freedrive + push (moves)": (
+            _controller(FREEDRIVE, PUSH),
+            PUSH,
+            "position, pushed (servoj)",
+        ),
         "direct_torque 0": (_controller(TORQUE, None), None, free),
     }
     samples: dict[str, list[float]] = {name: [] for name in cases}
