@@ -33,15 +33,19 @@ pytestmark = [
 ]
 
 USER_PROGRAM = """
-import json, sys
+import json, sys, time
 import rtde.rtde as rtde
 
 host, hz = sys.argv[1], float(sys.argv[2])
 con = rtde.RTDE(host, 30004)
 con.connect()
 out = {"version": list(con.get_controller_version())}
-# a 5.26.0 field, typed as the client's configuration files type it
-out["newer_field"] = con.send_output_setup(["target_base_wrench"], ["VECTOR6D"], frequency=hz)
+# a 5.26.0 field: the controller answers NOT_FOUND, which this client raises on
+try:
+    con.send_output_setup(["target_base_wrench"], ["VECTOR6D"], frequency=hz)
+    out["newer_field"] = "accepted"
+except ValueError as exc:
+    out["newer_field"] = str(exc)
 out["setup"] = con.send_output_setup(
     ["timestamp", "actual_q", "robot_mode", "output_int_register_0"],
     ["DOUBLE", "VECTOR6D", "INT32", "INT32"],
@@ -52,8 +56,11 @@ out["start"] = con.send_start()
 inp.input_int_register_0 = 41
 con.send(inp)
 stamps = []
-for _ in range(100):
-    state = con.receive()
+while len(stamps) < 100:  # every package, in order (receive() would give the newest only)
+    state = con.receive_buffered()
+    if state is None:
+        time.sleep(0.001)
+        continue
     stamps.append(state.timestamp)
 out["stamps"] = stamps
 out["robot_mode"] = state.robot_mode
@@ -107,7 +114,7 @@ def test_the_client_streams_at_the_generations_rate_with_its_version_and_catalog
     out = _run_user_program(host, hz)
     version = ".".join(str(n) for n in out["version"][:3])  # type: ignore[index]
     assert name.endswith(version)
-    assert out["newer_field"] is False  # NOT_FOUND before 5.26.0
+    assert out["newer_field"] == "Unknown data type: NOT_FOUND"  # before 5.26.0
     assert out["setup"] is True and out["start"] is True
     stamps = out["stamps"]
     assert isinstance(stamps, list)
