@@ -209,15 +209,19 @@ class Controller:
         backlog is not walked in Python (200 clients and a 1,000-message backlog cost the loop
         0.2 s per second when each call filtered the whole backlog).
         """
-        key = (after_seq, self._msg_seq)
-        if self._drained[0] == key:
+        if self._drained[0] == (after_seq, self._msg_seq):
             return self._drained[1]
-        new = min(self._msg_seq - after_seq, len(self._messages))
-        if new <= 0:
+        # The tick appends while servers call this: the answer is read off one copy of the
+        # backlog (list(deque) is one C call), never off ``_msg_seq`` read before the copy
+        # (a message appended in between pushed the oldest wanted one out of a slice counted
+        # from it: 1 of 120 refusals never reached a primary client on a loaded machine).
+        # Sequence numbers are consecutive in the backlog.
+        backlog = list(self._messages)
+        if not backlog or backlog[-1].seq <= after_seq:
             return ()
-        newest = list(self._messages)[-new:]  # list(deque) is one C call: safe from the tick
-        out = tuple(m for m in newest if m.seq > after_seq)
-        self._drained = (key, out)
+        last = backlog[-1].seq
+        out = tuple(backlog[-min(last - after_seq, len(backlog)) :])
+        self._drained = ((after_seq, last), out)
         return out
 
     @property
