@@ -310,8 +310,6 @@ def render_worker_main() -> None:
     Reads requests on stdin, answers on stdout (length-prefixed JSON header + payload).
     """
     out, inp = sys.stdout.buffer, sys.stdin.buffer
-    with contextlib.suppress(OSError):
-        os.nice(19)  # the lowest priority: the control loop and the servers come first
     try:
         import io
 
@@ -334,6 +332,11 @@ def render_worker_main() -> None:
     except Exception as exc:  # noqa: BLE001 - reported to the parent, which tries another GL
         _write_message(out, {"ok": False, "error": f"{type(exc).__name__}: {exc}"})
         return
+    # the lowest priority once drawing: the control loop and the servers come first (the
+    # set-up above, a burst of a second or two, runs at the parent's priority so that the
+    # first frame is not starved on a busy machine)
+    with contextlib.suppress(OSError):
+        os.nice(19)
     _write_message(out, {"ok": True, "renderer": gl, "cameras": list(renderer.cameras)})
     while True:
         try:

@@ -345,6 +345,11 @@ async def _child(args: Any) -> None:
     gate = ConnectionGate("camera/HTTP", args.limit, service.protocol_factory)
     server = await loop.create_server(gate, sock=listener)
     service.start_camera(warn)
+    # The lowest priority from here on: the control loop and the streams come first. Not
+    # during the start-up (imports, a second of CPU): at nice 19 beside two busy cores that
+    # took a restarted process more than 20 s, with its clients' requests waiting.
+    with contextlib.suppress(OSError):
+        os.nice(19)
     await source.closed.wait()  # the emulator closed the bridge: stop
     server.close()
     await service.close()
@@ -364,8 +369,6 @@ def main() -> None:
     ap.add_argument("--cell", default=None)
     ap.add_argument("--limit", type=int, default=PORT_LIMITS["camera/HTTP"])
     args = ap.parse_args()
-    with contextlib.suppress(OSError):
-        os.nice(19)  # the lowest priority: the control loop and the streams come first
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the emulator, which stops us
     logging.basicConfig(
         level=logging.WARNING, format="%(asctime)s %(levelname)s %(name)s: %(message)s"

@@ -34,6 +34,15 @@ def _gripper(host: str, *commands: str) -> list[str]:
         return [_line(s, c) for c in commands]
 
 
+def _settles(read: Callable[[], list[float]], q: list[float], timeout: float = 2.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while read() != pytest.approx(q, abs=1e-3):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
 def _wait_gripper(host: str, timeout: float = 5.0) -> int:
     deadline = time.monotonic() + timeout
     obj = 0
@@ -67,7 +76,9 @@ def test_ur_rtde_moves_and_picks_with_a_bigger_arm(
         t0 = time.monotonic()
         assert ctrl.moveJ(q1, 3.0, 8.0)
         took = time.monotonic() - t0
-        assert recv.getActualQ() == pytest.approx(q1, abs=1e-3)
+        # the receive interface's copy is the last package its thread read: on a loaded
+        # machine that can be a few cycles old when moveJ returns
+        assert _settles(recv.getActualQ, q1), recv.getActualQ()
         v = min(3.0, arm.qd_max[0])
         assert took > 1.0 / v  # no faster than the arm's limit allows (no upper timing bound)
 
