@@ -115,6 +115,7 @@ def test_http_runs_in_its_own_process_and_comes_back_when_it_dies(robot: Robot) 
     assert _get(robot.host, "/world")[0] == 200
     (http_pid,) = [c for c in _children(robot.process.pid) if "http_process" in _cmdline(c)]
     os.kill(http_pid, signal.SIGKILL)
+
     # the emulator keeps its listening socket and starts the HTTP process again; until the
     # new process serves, a request waits in the listener's backlog (and may time out here)
     def world_answers() -> bool:
