@@ -7,8 +7,9 @@ Start the emulator with the peg-in-hole scene, then run this program:
 
 The hole is 1 mm wider than the peg on each side, and the peg is brought over it 2.2 mm off
 (as a taught position or a camera would leave it). Pressing down in force mode, the tool
-moves in a widening spiral until the peg drops into the hole, then pushes it to the bottom:
-the search UR's force-control examples describe. ur_rtde moves the arm, the Hand-E is driven
+moves in a widening spiral until the peg's tip enters the hole; then x and y follow the
+hole's walls (zero force there) while z pushes the peg to the bottom: the search UR's
+force-control examples describe. ur_rtde moves the arm, the Hand-E is driven
 through the Robotiq socket on port 63352, as on a real UR3e with a Robotiq Hand-E.
 """
 
@@ -35,8 +36,10 @@ SPEED, ACCEL = 0.25, 1.2  # m/s, m/s^2
 PRESS_N = 5.0  # force pressing the peg down while searching
 PITCH = 0.0008  # spiral: radius growth per turn (below the 1 mm clearance, so no gap is skipped)
 TANGENTIAL = 0.008  # spiral: tool speed along the path, m/s
+ENGAGED = 0.001  # the peg's tip has entered the hole once the tool sank this far
 DROP = 0.004  # the peg is in when the tool has sunk this far below the block's top
 SEARCH_S = 30.0  # give up after this long
+SETTLE_S = 3.0  # time for an engaged peg to slide in once x/y follow the hole
 
 
 def spiral_search(
@@ -66,14 +69,32 @@ def spiral_search(
         vx = a * omega * math.cos(theta) - radius * omega * math.sin(theta)
         vy = a * omega * math.sin(theta) + radius * omega * math.cos(theta)
         c.speedL([vx, vy, 0.0, 0.0, 0.0, 0.0], 0.5, 0.0)
-        if r.getActualTCPPose()[2] < contact_z - DROP:
+        if r.getActualTCPPose()[2] < contact_z - ENGAGED:
             c.speedStop(0.5)
-            return True
+            time.sleep(0.02)  # as after forceMode above: one command per controller cycle
+            return _slide_in(c, r, contact_z)
         c.waitPeriod(t)
         now = time.monotonic()
         theta += omega * (now - last)
         last = now
     c.speedStop(0.5)
+    return False
+
+
+def _slide_in(
+    c: "rtde_control.RTDEControlInterface", r: "rtde_receive.RTDEReceiveInterface", contact_z: float
+) -> bool:
+    """The tip is in: stop steering and let x/y follow the hole's walls (zero force there)
+    while z keeps pressing, so that a peg caught on the rim centres itself instead of being
+    dragged along it. True once the tool has sunk DROP below the block's top."""
+    wrench = [0.0, 0.0, -PRESS_N, 0.0, 0.0, 0.0]
+    limits = [0.02, 0.02, 0.02, 1.0, 1.0, 1.0]
+    c.forceMode([0.0] * 6, [1, 1, 1, 0, 0, 0], wrench, 2, limits)
+    deadline = time.monotonic() + SETTLE_S
+    while time.monotonic() < deadline:
+        if r.getActualTCPPose()[2] < contact_z - DROP:
+            return True
+        time.sleep(0.01)
     return False
 
 
