@@ -37,13 +37,21 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --disable-pip-version-check -q -e '.[test]'
 	@touch $(STAMP)
 
+# Byte-compiled up front: where the environment forbids writing bytecode
+# (PYTHONDONTWRITEBYTECODE, as on some CI machines), every robot process would compile the
+# package's source again (0.3-0.5 s of each start; the suite starts about 200 of them).
+# Python still reads .pyc files that exist; compileall only redoes changed sources.
+COMPILE := $(BIN)/python -m compileall -q rtde_emu examples >/dev/null
+
 run: $(STAMP)
+	@$(COMPILE)
 	$(BIN)/rtde-emu $(ARGS)
 
 test: $(STAMP) system-deps
 	$(BIN)/ruff check rtde_emu tests bench tools examples
 	$(BIN)/ruff format --check rtde_emu tests bench examples
 	$(BIN)/mypy --strict rtde_emu/state.py rtde_emu/versions.py rtde_emu/geometry.py rtde_emu/protocol rtde_emu/physics
+	@$(COMPILE)
 	$(BIN)/python -m pytest -n $(PYTEST_JOBS) --dist loadgroup $(PYTEST_ARGS)
 
 bench: $(STAMP)

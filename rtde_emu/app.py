@@ -20,6 +20,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rtde_emu import __version__, versions
 from rtde_emu.config import Config
@@ -47,11 +48,13 @@ from rtde_emu.server.primary import (
 )
 from rtde_emu.server.realtime import RealtimeConnection
 from rtde_emu.server.recorder import RecordingError
-from rtde_emu.server.robot_api import RobotApi
 from rtde_emu.server.rtde import RtdeServerConnection
 from rtde_emu.server.script_port import SCRIPT_RECEIVE_BUFFER, BriefScriptConnection
 from rtde_emu.server.tools import ToolOptions, Tools
 from rtde_emu.server.worker import release
+
+if TYPE_CHECKING:
+    from rtde_emu.server.robot_api import RobotApi
 
 log = logging.getLogger(__name__)
 
@@ -294,6 +297,8 @@ async def start_robot_api(hub: Hub, config: Config) -> RobotApi | None:
         sock.close()
         raise PortInUse(config.host, port) from exc
     sock.listen(128)
+    from rtde_emu.server.robot_api import RobotApi  # aiohttp: imported on PolyScope X only
+
     api = RobotApi(hub, config.programs_dir)
     await api.start(sock)
     return api

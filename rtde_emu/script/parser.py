@@ -283,6 +283,10 @@ def _parser() -> Lark:
         postlex=_ReturnMarker(),
         transformer=_Builder(),
         maybe_placeholders=True,
+        # Lark's own cache of the LALR tables in the temp directory (keyed by the grammar,
+        # the options and Lark's version; a file it cannot read or write is rebuilt): 0.02 s
+        # instead of 0.2 s in every emulator process after the first
+        cache=True,
     )
 
 

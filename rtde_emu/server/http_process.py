@@ -45,8 +45,8 @@ from pathlib import Path
 from typing import Any
 
 from rtde_emu.server.base import Hub, PortInUse
-from rtde_emu.server.http import CAMERA_PORT, HttpService, HubSource, RobotSource
 from rtde_emu.server.limits import PORT_LIMITS, ConnectionGate
+from rtde_emu.server.robot_source import CAMERA_PORT, HubSource, RobotSource
 
 log = logging.getLogger(__name__)
 
@@ -324,6 +324,7 @@ class BridgeSource(RobotSource):
 
 async def _child(args: Any) -> None:
     from rtde_emu.server.camera import RenderWorker
+    from rtde_emu.server.http import HttpService  # aiohttp: in this process only
 
     loop = asyncio.get_running_loop()
     bridge = socket.socket(fileno=args.bridge_fd)

@@ -17,14 +17,8 @@ from rtde_emu.physics.kinematic_plant import KinematicPlant
 from rtde_emu.physics.robots import UR20
 from rtde_emu.server.base import Hub, PortInUse, listen
 from rtde_emu.server.dashboard import DashboardServerConnection
-from rtde_emu.server.http import (
-    DEFAULT_CAMERA_SETTINGS,
-    HttpService,
-    HubSource,
-    RenderWorker,
-    live_sample,
-    world_json,
-)
+from rtde_emu.server.http import DEFAULT_CAMERA_SETTINGS, HttpService, RenderWorker
+from rtde_emu.server.robot_source import HubSource, live_sample, world_json
 from rtde_emu.state import RobotMode
 
 # what ISCoin's CameraSettings.asPost() sends: json.dumps(...).replace(' ', '')
