@@ -2,11 +2,19 @@
 
 Every test that runs a robot process and talks to it over its ports (marked ``e2e``, and the
 fuzz and fault tests under ``tests/fuzz``), and the in-process tests that run a controller in
-real time against real servers on loopback (Modbus, XML-RPC), go to one worker, one after the
-other (``--dist loadgroup``); the other in-process tests share both workers. Two robots
-moving at once beside a second worker's tests leave a 2-core machine too little for the real
-clients' own timeouts (ur_rtde waits 5 s for its script to start, urx 0.5 s for a read); one
-robot at a time beside in-process tests does not. Without xdist the marker changes nothing.
+real time against real servers on loopback (Modbus, XML-RPC), runs one after the other in one
+of two groups (``--dist loadgroup``: a group goes to one worker); the other in-process tests
+share both workers.
+
+* ``robots``: the real drivers and moving arms (ur_rtde waits 5 s for its script to start,
+  urx 0.5 s for a read), the fault floods and the cells: at most one of them at a time, beside
+  one in-process test or one ``robots-calm`` test.
+* ``robots-calm`` (:data:`_CALM`): robots mostly at rest, asked over their own sockets with
+  generous timeouts (dashboard, CLI, camera, fleets, the package, the plugin), and the
+  byte-level port fuzz, which checks replies and state, never time. A worker running one of
+  them loads the machine no more than one running an in-process test does.
+
+Without xdist the markers change nothing.
 """
 
 from __future__ import annotations
@@ -24,6 +32,23 @@ _REAL_TIME = {
 }
 
 
+_CALM = (
+    {
+        _HERE / "e2e" / name
+        for name in (
+            "test_dashboard_all_commands.py",
+            "test_dashboard_programs.py",
+            "test_camera.py",
+            "test_cli.py",
+            "test_health.py",
+            "test_reset.py",
+        )
+    }
+    | {_HERE / name for name in ("test_fleet.py", "test_packaging.py", "test_testing_plugin.py")}
+    | {_FUZZ / "test_fuzz_ports.py"}
+)
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         if item.get_closest_marker("xdist_group") is not None:
@@ -33,4 +58,5 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             or _FUZZ in item.path.parents
             or item.path in _REAL_TIME
         ):
-            item.add_marker(pytest.mark.xdist_group("robots"))
+            group = "robots-calm" if item.path in _CALM else "robots"
+            item.add_marker(pytest.mark.xdist_group(group))
