@@ -19,11 +19,19 @@ Without xdist the markers change nothing.
 
 from __future__ import annotations
 
+import os
+import tempfile
 from pathlib import Path
 
 import pytest
 
 _HERE = Path(__file__).parent
+
+# compiled programs the suite's robots keep (controller/program_cache.py) go to a folder of
+# the suite's own, not to the user's cache; the robot processes inherit the setting
+os.environ.setdefault(
+    "RTDE_EMU_CACHE", str(Path(tempfile.gettempdir()) / f"rtde-emu-test-cache-{os.getuid()}")
+)
 _FUZZ = _HERE / "fuzz"
 # in-process, but in real time against servers on loopback: a robot's wall-clock waits
 _REAL_TIME = {

@@ -32,6 +32,7 @@ import posixpath
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
+from rtde_emu.controller.program_cache import cached_compile
 from rtde_emu.script import Program, ScriptSyntaxError, compile_script
 from rtde_emu.script.urp import (
     MAX_URP_BYTES,
@@ -188,9 +189,10 @@ def compile_cached(text: str, version: Version | None = None) -> Program:
     Drivers send the same large program again and again (UR's client library resends its
     1,250-line control script every time it reconnects, and the External Control node fetches
     it on every play); compiling it takes longer than such a client waits for it to start
-    (500 ms) on a loaded machine. Programs are immutable, so a compiled one can run again.
+    (500 ms) on a loaded machine. Programs are immutable, so a compiled one can run again;
+    a large one is also kept on disk for the next emulator process (program_cache.py).
     """
-    return compile_script(text, version)
+    return cached_compile(text, version, compile_script)
 
 
 def _compile(text: str, version: Version | None) -> Program:
