@@ -39,7 +39,7 @@ TANGENTIAL = 0.008  # spiral: tool speed along the path, m/s
 ENGAGED = 0.001  # the peg's tip has entered the hole once the tool sank this far
 DROP = 0.004  # the peg is in when the tool has sunk this far below the block's top
 SEARCH_S = 30.0  # give up after this long
-SETTLE_S = 3.0  # time for an engaged peg to slide in once x/y follow the hole
+SETTLE_S = 1.5  # time for an engaged peg to slide in once x/y follow the hole
 
 
 def spiral_search(
@@ -47,21 +47,16 @@ def spiral_search(
 ) -> bool:
     """Press down in force mode and widen a spiral until the tool sinks: True once the peg is in.
 
-    Force mode stays on afterwards (still pressing down) until ``forceModeStop``.
+    Each time the peg's tip catches the hole, the spiral pauses while x/y follow the walls
+    (:func:`_slide_in`); a peg that stays wedged is steered on along the spiral. Force mode
+    stays on afterwards (still pressing down) until ``forceModeStop``.
     """
-    task_frame = [0.0] * 6  # base frame
-    compliant = [0, 0, 1, 0, 0, 0]  # z follows the force, x/y/rotations follow the spiral
-    wrench = [0.0, 0.0, -PRESS_N, 0.0, 0.0, 0.0]
-    limits = [0.1, 0.1, 0.02, 1.0, 1.0, 1.0]  # z at most 2 cm/s
-    c.forceMode(task_frame, compliant, wrench, 2, limits)
-    # ur_rtde hands force mode and speed commands to the control script without waiting for
-    # them to be taken, and the controller reads its input registers once per 2 ms cycle: two
-    # commands in one cycle and only the last one counts. Give force mode a few cycles first.
-    time.sleep(0.02)
     contact_z = BLOCK_TOP + PEG_BELOW_TCP
     a = PITCH / (2 * math.pi)  # radius = a * theta
     start = last = time.monotonic()
     theta = 0.0
+    _press(c)
+    rearm = start  # when a caught tip may pause the spiral again
     while last - start < SEARCH_S:
         t = c.initPeriod()
         radius = a * theta
@@ -69,16 +64,32 @@ def spiral_search(
         vx = a * omega * math.cos(theta) - radius * omega * math.sin(theta)
         vy = a * omega * math.sin(theta) + radius * omega * math.cos(theta)
         c.speedL([vx, vy, 0.0, 0.0, 0.0, 0.0], 0.5, 0.0)
-        if r.getActualTCPPose()[2] < contact_z - ENGAGED:
+        if last >= rearm and r.getActualTCPPose()[2] < contact_z - ENGAGED:
             c.speedStop(0.5)
-            time.sleep(0.02)  # as after forceMode above: one command per controller cycle
-            return _slide_in(c, r, contact_z)
+            time.sleep(0.02)  # as in _press: one command per controller cycle
+            if _slide_in(c, r, contact_z):
+                return True
+            _press(c)  # wedged: steer on, and leave it a second before pausing again
+            rearm = time.monotonic() + 1.0
         c.waitPeriod(t)
         now = time.monotonic()
         theta += omega * (now - last)
         last = now
     c.speedStop(0.5)
     return False
+
+
+def _press(c: "rtde_control.RTDEControlInterface") -> None:
+    """Force mode for the spiral: z presses down, x/y/rotations follow the speed commands."""
+    task_frame = [0.0] * 6  # base frame
+    compliant = [0, 0, 1, 0, 0, 0]
+    wrench = [0.0, 0.0, -PRESS_N, 0.0, 0.0, 0.0]
+    limits = [0.1, 0.1, 0.02, 1.0, 1.0, 1.0]  # z at most 2 cm/s
+    c.forceMode(task_frame, compliant, wrench, 2, limits)
+    # ur_rtde hands force mode and speed commands to the control script without waiting for
+    # them to be taken, and the controller reads its input registers once per 2 ms cycle: two
+    # commands in one cycle and only the last one counts. Give force mode a few cycles first.
+    time.sleep(0.02)
 
 
 def _slide_in(

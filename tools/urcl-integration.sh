@@ -42,6 +42,8 @@
 #   URCL_TIMEOUT  seconds one binary may take in binary mode (default 600); a binary that does not finish fails
 #   URCL_GTEST_SRC a googletest source tree to build the tests with (default: Debian's package); UR's
 #                 CI builds with the version tests/CMakeLists.txt pins (v1.17.0 at the time of writing)
+#   URCL_NETNS    1 (default): run in a network namespace of its own (loopback only; the client library's
+#                 ports 50001-50004 reserved from the ephemeral range; needs root); 0: the machine's
 #   URCL_EXAMPLES 1: after the tests, build and run the library's examples on the same robot, as the CI
 #                 job's "run examples" step does (./run_examples.sh ROBOT_IP 1); one table row each
 #   RTDE_EMU      command that starts the emulator (default: $repo/.venv/bin/rtde-emu; from a git worktree
@@ -87,6 +89,23 @@ LATEST_5X=5.26.0
 if [ "${URCL_ROW:-}" = list ]; then
   printf '%-12s %-16s %s\n' job row programs; for r in "${ci_matrix[@]}"; do printf '%-12s %-16s %s\n' $r; done
   exit 0
+fi
+# ---- a network namespace of the run's own (URCL_NETNS=0: the machine's)
+# The library's test clients listen on 50001-50004 (reverse, script sender, trajectory, script
+# command), inside Linux's ephemeral port range: any outgoing connection on the machine (the
+# library's own RTDE, primary and dashboard clients, the robot's connections back to it) may get
+# one of them as its local port, and a test's bind then fails for as long as that connection
+# lives (two cases of a 5.9.4 run hung 180 s on "Address already in use"). The run therefore gets
+# a namespace with only loopback in it, where those four ports are reserved from the ephemeral
+# range. Needs root, unshare(1) and ip(8); without them the run goes on in the machine's namespace.
+if [ "${URCL_NETNS:-1}" = 1 ] && [ -z "${URCL_IN_NETNS:-}" ]; then
+  if [ "$(id -u)" = 0 ] && command -v unshare >/dev/null && command -v ip >/dev/null; then
+    # shellcheck disable=SC2016
+    exec env URCL_IN_NETNS=1 unshare --net -- bash -c \
+      'ip link set lo up && sysctl -qw net.ipv4.ip_local_reserved_ports=50001-50004 && exec "$@"' \
+      urcl-netns "$0" "$@"
+  fi
+  echo "note: not root, or no unshare/ip: running in the machine's network namespace"
 fi
 if [ "${URCL_ROW:-}" = all ] || [[ "${URCL_ROW:-}" == *" "* ]]; then
   # the seven run_tests rows of UR's CI (or the rows listed), one after the other, then one table
