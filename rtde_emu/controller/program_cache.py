@@ -20,20 +20,28 @@ into a file named by the hash of the three and read back by the next process (~0
   never reads a file an older one wrote.
 * A file that does not load (cut short, written by another Python) is compiled again and
   replaced. Files are written whole under a temporary name, then renamed.
+* Writing is off the compile's path: the program is returned at once and pickled (~40 ms
+  for a 50 kB script) by a daemon thread. UR's client library gives the program it sends
+  500 ms to start and connect back, which a new text's compile alone nearly fills. At exit,
+  writes still queued get up to :data:`EXIT_FLUSH_S`; :func:`flush` waits for them.
 * Trust: the files are pickles, read only from the user's own cache folder (as Python's
   bytecode cache is); the folder is made private (0700).
 """
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import functools
 import hashlib
 import logging
 import os
 import pickle
+import queue
 import sys
 import tempfile
+import threading
+import time
 from collections.abc import Callable
 from pathlib import Path
 from types import MappingProxyType
@@ -49,6 +57,12 @@ MIN_CHARS = 8_000
 
 MAX_FILES = 64
 """Compiled programs kept at most (a few MB)."""
+
+EXIT_FLUSH_S = 1.0
+"""How long an exiting process waits for the programs it still has to write."""
+
+STALE_TMP_S = 3600.0
+"""A temporary file this old was left by a process that died while writing: removed."""
 
 _PACKAGE = Path(__file__).resolve().parents[1]
 
@@ -89,8 +103,45 @@ def cached_compile(
     if program is not None:
         return program
     program = compile_fn(text, version)  # a compile error propagates: nothing is kept
-    _store(folder, path, program)
+    _writes.put((folder, path, program))
+    _start_writer()
     return program
+
+
+_writes: queue.Queue[tuple[Path, Path, Program]] = queue.Queue()
+_writer_lock = threading.Lock()
+_writer: threading.Thread | None = None
+
+
+def _start_writer() -> None:
+    global _writer
+    with _writer_lock:
+        if _writer is None:
+            _writer = threading.Thread(target=_write_loop, name="program-cache", daemon=True)
+            _writer.start()
+            atexit.register(flush, EXIT_FLUSH_S)
+
+
+def _write_loop() -> None:
+    while True:
+        folder, path, program = _writes.get()
+        try:
+            _store(folder, path, program)
+        finally:
+            _writes.task_done()
+
+
+def flush(timeout: float = 10.0) -> bool:
+    """Wait until every program handed to the writer is on disk (or was not kept); False
+    if that took longer than ``timeout`` seconds."""
+    done = threading.Event()
+
+    def join() -> None:
+        _writes.join()
+        done.set()
+
+    threading.Thread(target=join, daemon=True).start()
+    return done.wait(timeout)
 
 
 def _load(path: Path) -> Program | None:
@@ -148,7 +199,10 @@ def _unlink(path: Path) -> None:
 def _prune(folder: Path) -> None:
     try:
         files = [(p.stat().st_mtime, p) for p in folder.glob("*.program")]
+        stale = [p for p in folder.glob("*.tmp") if time.time() - p.stat().st_mtime > STALE_TMP_S]
     except OSError:
         return
     for _, p in sorted(files)[: max(0, len(files) - MAX_FILES)]:
+        _unlink(p)
+    for p in stale:
         _unlink(p)

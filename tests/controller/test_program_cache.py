@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from rtde_emu.controller.controller import Controller
-from rtde_emu.controller.program_cache import MIN_CHARS, cached_compile
+from rtde_emu.controller.program_cache import MIN_CHARS, cached_compile, flush
 from rtde_emu.physics.kinematic_plant import KinematicPlant
 from rtde_emu.script import ScriptSyntaxError, compile_script
 
@@ -69,6 +69,7 @@ def test_a_program_read_back_runs_as_the_compiled_one(
     monkeypatch.setenv("RTDE_EMU_CACHE", str(tmp_path))
     text = _big_program(5)
     first = cached_compile(text, (5, 23, 0, 0), compile_script)
+    assert flush()
     again = cached_compile(text, (5, 23, 0, 0), compile_script)  # from the file
     assert again == first and again is not first
     assert _runs(text) == 5
@@ -80,9 +81,11 @@ def test_a_broken_file_is_compiled_again_and_replaced(
     monkeypatch.setenv("RTDE_EMU_CACHE", str(tmp_path))
     text = _big_program(3)
     good = cached_compile(text, None, compile_script)
+    assert flush()
     (kept,) = tmp_path.glob("*.program")
     kept.write_bytes(kept.read_bytes()[:100])  # cut short
     assert cached_compile(text, None, compile_script) == good
+    assert flush()
     assert cached_compile(text, None, compile_script) == good
     assert kept.stat().st_size > 1000
 
@@ -95,11 +98,13 @@ def test_compile_errors_and_versions_are_never_mixed_up(
     for _ in range(2):  # a program that does not compile is refused every time, kept never
         with pytest.raises(ScriptSyntaxError):
             cached_compile(text, None, compile_script)
+    assert flush()
     assert list(tmp_path.glob("*.program")) == []
     # the same text compiled for two versions: two files (availability differs by version)
     ok = _big_program(2)
     cached_compile(ok, (5, 23, 0, 0), compile_script)
     cached_compile(ok, (3, 14, 3, 0), compile_script)
+    assert flush()
     assert len(list(tmp_path.glob("*.program"))) == 2
 
 
@@ -109,6 +114,7 @@ def test_off_keeps_nothing_and_an_unwritable_folder_only_costs_the_cache(
     monkeypatch.setenv("RTDE_EMU_CACHE", "off")
     text = _big_program(4)
     cached_compile(text, None, compile_script)
+    assert flush()
     assert list(tmp_path.iterdir()) == []
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
