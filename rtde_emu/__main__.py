@@ -12,6 +12,7 @@ import sys
 import tomllib
 from pathlib import Path
 
+import rtde_emu.physics.headless  # noqa: F401  # isort: skip - first: this process never renders
 from rtde_emu import __version__, versions
 from rtde_emu.app import run, run_cell
 from rtde_emu.config import DEFAULT_SCENE, Config, Ports, builtin_scenes, scene_path
