@@ -57,8 +57,13 @@ _CALM = (
 )
 
 
+_SLOW = os.environ.get("RTDE_EMU_SLOW") == "1"
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
+        if item.get_closest_marker("slow") is not None and not _SLOW:
+            item.add_marker(pytest.mark.skip(reason="opt-in: RTDE_EMU_SLOW=1"))
         if item.get_closest_marker("xdist_group") is not None:
             continue
         if (
