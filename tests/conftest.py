@@ -10,9 +10,9 @@ share both workers.
   urx 0.5 s for a read), the fault floods and the cells: at most one of them at a time, beside
   one in-process test or one ``robots-calm`` test.
 * ``robots-calm`` (:data:`_CALM`): robots mostly at rest, asked over their own sockets with
-  generous timeouts (dashboard, CLI, camera, fleets, the package, the plugin), and the
-  byte-level port fuzz, which checks replies and state, never time. A worker running one of
-  them loads the machine no more than one running an in-process test does.
+  generous timeouts (dashboard, CLI, camera, fleets, the package, the plugin). A worker
+  running one of them loads the machine no more than one running an in-process test does
+  (the port fuzz does not qualify: its robot works flat out on the flood).
 
 Without xdist the markers change nothing.
 """
@@ -40,21 +40,17 @@ _REAL_TIME = {
 }
 
 
-_CALM = (
-    {
-        _HERE / "e2e" / name
-        for name in (
-            "test_dashboard_all_commands.py",
-            "test_dashboard_programs.py",
-            "test_camera.py",
-            "test_cli.py",
-            "test_health.py",
-            "test_reset.py",
-        )
-    }
-    | {_HERE / name for name in ("test_fleet.py", "test_packaging.py", "test_testing_plugin.py")}
-    | {_FUZZ / "test_fuzz_ports.py"}
-)
+_CALM = {
+    _HERE / "e2e" / name
+    for name in (
+        "test_dashboard_all_commands.py",
+        "test_dashboard_programs.py",
+        "test_camera.py",
+        "test_cli.py",
+        "test_health.py",
+        "test_reset.py",
+    )
+} | {_HERE / name for name in ("test_fleet.py", "test_packaging.py", "test_testing_plugin.py")}
 
 
 _SLOW = os.environ.get("RTDE_EMU_SLOW") == "1"

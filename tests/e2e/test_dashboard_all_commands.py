@@ -282,7 +282,9 @@ def test_injected_faults_reach_rtde_primary_and_dashboard_and_drop_connections(
         assert r.reconnect()
         _until(lambda: r.getSafetyMode() == int(SafetyMode.NORMAL), "data after reconnect")
         # delayed RTDE stream: packages stop for the stall, then resume with fresh data
-        assert _fault_cli(robot.host, "delay-rtde", "0.8") == (0, "Delaying RTDE stream for 0.8 s")
+        # a stall long enough that a loaded machine's delays (the CLI's start, this thread)
+        # cannot reach its end between the two reads
+        assert _fault_cli(robot.host, "delay-rtde", "3") == (0, "Delaying RTDE stream for 3 s")
         time.sleep(0.2)
         frozen = r.getTimestamp()
         time.sleep(0.3)
