@@ -282,12 +282,12 @@ def test_injected_faults_reach_rtde_primary_and_dashboard_and_drop_connections(
         assert r.reconnect()
         _until(lambda: r.getSafetyMode() == int(SafetyMode.NORMAL), "data after reconnect")
         # delayed RTDE stream: packages stop for the stall, then resume with fresh data
-        # a stall long enough that a loaded machine's delays (the CLI's start, this thread)
-        # cannot reach its end between the two reads
-        assert _fault_cli(robot.host, "delay-rtde", "3") == (0, "Delaying RTDE stream for 3 s")
-        time.sleep(0.2)
+        # the stall began before the CLI returned; the two reads lie well inside its 0.8 s
+        # (longer stalls end ur_rtde's receive connection)
+        assert _fault_cli(robot.host, "delay-rtde", "0.8") == (0, "Delaying RTDE stream for 0.8 s")
+        time.sleep(0.1)
         frozen = r.getTimestamp()
-        time.sleep(0.3)
+        time.sleep(0.2)
         assert r.getTimestamp() == frozen  # nothing arrives during the stall
         _until(lambda: r.getTimestamp() > frozen + 0.5, "RTDE resumed after the stall")
         assert db.raw("emu delay rtde 0") == b"Failed to execute: emu delay rtde 0\n"
