@@ -43,7 +43,6 @@ _REAL_TIME = {
 _CALM = {
     _HERE / "e2e" / name
     for name in (
-        "test_dashboard_all_commands.py",
         "test_dashboard_programs.py",
         "test_camera.py",
         "test_cli.py",
