@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import socket
 import subprocess
 import sys
@@ -46,8 +47,12 @@ class RunningCell:
 def cell(tmp_path: Path) -> Iterator[RunningCell]:
     claims = [claim_host(), claim_host()]
     hosts = [c.host for c in claims]
-    text = CELL_FILE.read_text().replace('"127.0.0.2"', f'"{hosts[0]}"')
-    text = text.replace('"127.0.0.3"', f'"{hosts[1]}"')
+    # both addresses in one pass: the first claim may itself be 127.0.0.3
+    text = re.sub(
+        r'"127\.0\.0\.([23])"',
+        lambda m: f'"{hosts[int(m.group(1)) - 2]}"',
+        CELL_FILE.read_text(),
+    )
     cell_file = tmp_path / "cell.toml"
     cell_file.write_text(text)
     log = tmp_path / "cell.log"
