@@ -61,6 +61,16 @@ def polyscope_x_robot(log_dir: Path, version: str, api_port: int, *args: str) ->
         claim.release()
 
 
+def until(check: Callable[[], bool], timeout: float = 10.0) -> bool:
+    """Poll ``check`` every 20 ms until it holds (True) or ``timeout`` seconds pass (False)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if check():
+            return True
+        time.sleep(0.02)
+    return False
+
+
 def start_robot(log_dir: Path, *args: str) -> URRobot:
     """A robot with extra command-line ``args`` (for module-scoped fixtures)."""
     return _start(log_dir, RobotOptions(args=args))

@@ -13,7 +13,7 @@ from collections.abc import Callable
 import pytest
 
 from rtde_emu.physics.robots import robot_model
-from tests.e2e.conftest import Robot
+from tests.e2e.conftest import Robot, until
 
 pytestmark = pytest.mark.e2e
 
@@ -32,15 +32,6 @@ def _gripper(host: str, *commands: str) -> list[str]:
     """The Robotiq URCap socket on 63352: one reply line per command."""
     with socket.create_connection((host, 63352), timeout=5) as s:
         return [_line(s, c) for c in commands]
-
-
-def _settles(read: Callable[[], list[float]], q: list[float], timeout: float = 2.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while read() != pytest.approx(q, abs=1e-3):
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.01)
-    return True
 
 
 def _wait_gripper(host: str, timeout: float = 5.0) -> int:
@@ -78,7 +69,8 @@ def test_ur_rtde_moves_and_picks_with_a_bigger_arm(
         took = time.monotonic() - t0
         # the receive interface's copy is the last package its thread read: on a loaded
         # machine that can be a few cycles old when moveJ returns
-        assert _settles(recv.getActualQ, q1), recv.getActualQ()
+        at_q1 = until(lambda: recv.getActualQ() == pytest.approx(q1, abs=1e-3), 2.0)
+        assert at_q1, recv.getActualQ()
         v = min(3.0, arm.qd_max[0])
         assert took > 1.0 / v  # no faster than the arm's limit allows (no upper timing bound)
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from rtde_emu.controller.controller import HOME_Q
-from tests.e2e.conftest import Robot, next_host
+from tests.e2e.conftest import Robot, next_host, until
 
 pytestmark = pytest.mark.e2e
 
@@ -37,15 +37,6 @@ def _close(a: list[float], b: list[float], tol: float) -> bool:
     return max(abs(x - y) for x, y in zip(a, b, strict=True)) < tol
 
 
-def _until(check: Callable[[], bool], timeout: float = 10.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if check():
-            return True
-        time.sleep(0.02)
-    return False
-
-
 def _movej(host: str, q: list[float]) -> None:
     with socket.create_connection((host, 30002), timeout=5) as s:
         s.sendall(f"movej({q}, a=3.0, v=2.0)\n".encode())
@@ -57,12 +48,12 @@ def test_ur_rtde_stays_connected_across_a_reset_and_sees_home_again(robot: Robot
 
     r = rtde_receive.RTDEReceiveInterface(robot.host)
     try:
-        assert _until(lambda: _close(r.getActualQ(), list(HOME_Q), 1e-3))
+        assert until(lambda: _close(r.getActualQ(), list(HOME_Q), 1e-3))
         _movej(robot.host, FAR)
-        assert _until(lambda: _close(r.getActualQ(), FAR, 1e-3))
+        assert until(lambda: _close(r.getActualQ(), FAR, 1e-3))
         before = r.getTimestamp()
         assert robot.dashboard("emu reset") == "Robot reset to its start state"
-        assert _until(lambda: _close(r.getActualQ(), list(HOME_Q), 1e-3))
+        assert until(lambda: _close(r.getActualQ(), list(HOME_Q), 1e-3))
         assert r.isConnected()
         assert r.getTimestamp() > before  # the clock did not jump back
         assert r.getRuntimeState() == 1  # STOPPED
@@ -83,13 +74,13 @@ def test_the_boot_pose_and_installation_show_on_rtde_and_a_reset_returns_to_them
     robot = emulator("--start-q", *map(str, START_Q), "--installation", str(inst))
     r = rtde_receive.RTDEReceiveInterface(robot.host)
     try:
-        assert _until(lambda: _close(r.getActualQ(), START_Q, 1e-3))
+        assert until(lambda: _close(r.getActualQ(), START_Q, 1e-3))
         assert r.getPayload() == pytest.approx(0.8)
         assert "installation cell.installation" in robot.log()
         _movej(robot.host, FAR)
-        assert _until(lambda: _close(r.getActualQ(), FAR, 1e-3))
+        assert until(lambda: _close(r.getActualQ(), FAR, 1e-3))
         assert robot.dashboard("emu reset") == "Robot reset to its start state"
-        assert _until(lambda: _close(r.getActualQ(), START_Q, 1e-3))
+        assert until(lambda: _close(r.getActualQ(), START_Q, 1e-3))
         assert r.getPayload() == pytest.approx(0.8)
     finally:
         r.disconnect()
