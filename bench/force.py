@@ -16,9 +16,11 @@ mode's controller costs:
 * direct torque of zero (the arm holds by gravity compensation), against a ``servoj`` in free
   air.
 
-A figure is the median over the rounds of a round's mean wall time of ``Controller.tick()``
-after a warm-up; the cases alternate round by round, so that a change of the machine's load
-reaches every case alike.
+A figure is the median over the rounds of a round's mean CPU time of ``Controller.tick()``
+(this thread's, ``time.thread_time``: other processes on the machine do not count in it, a
+wall clock would charge them to whichever case ran beside them) after a warm-up; the cases
+alternate round by round, so that what load remains (caches, frequency) reaches every case
+alike.
 """
 
 from __future__ import annotations
@@ -70,12 +72,12 @@ def _controller(script: str, push: list[float] | None) -> Controller:
 
 def _round(c: Controller, push: list[float] | None, seconds: float) -> float:
     n = round(seconds / 0.002)
-    t0 = time.perf_counter()
+    t0 = time.thread_time()
     for _ in range(n):
         c.tick()
         if push is not None and c.plant.push is None:  # type: ignore[attr-defined]
             c.push(push, 0.3)
-    return (time.perf_counter() - t0) / n * 1e6
+    return (time.thread_time() - t0) / n * 1e6
 
 
 def main() -> None:

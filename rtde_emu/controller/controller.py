@@ -888,7 +888,11 @@ class Controller:
             if not self._modes.powered:
                 self._motion = None
             # holding still: tell the plant once (it holds its last setpoint), so a robot at
-            # rest costs nothing here and the plant may sleep (physics/mujoco_plant.py)
+            # rest costs nothing here and the plant may sleep (physics/mujoco_plant.py); in
+            # force mode or freedrive the force controller sets the setpoint instead
+            if self._force.sets_target:
+                self._target_qdd = _ZERO6
+                return
             if self._held_q is not self._target_q or self._target_qd is not _ZERO6:
                 self._target_qd = _ZERO6
                 self._target_qdd = _ZERO6
@@ -918,7 +922,8 @@ class Controller:
             self._motion = None
             self._target_qd = np.zeros(6)
             self._target_qdd = np.zeros(6)
-        self.plant.set_joint_target(self._target_q, self._target_qd, self._target_qdd)
+        if not self._force.sets_target:  # else the force controller's setpoint replaces it
+            self.plant.set_joint_target(self._target_q, self._target_qd, self._target_qdd)
 
     # ------------------------------------------------------------------ internals: messages
     def _publish(self, kind: MessageKind, text: str, **extra: Any) -> None:

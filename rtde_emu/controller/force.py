@@ -169,6 +169,13 @@ class ForceControl:
     def active(self) -> bool:
         return self.mode is not None or self.torque_active
 
+    @property
+    def sets_target(self) -> bool:
+        """Force mode or freedrive will set this tick's joint setpoint (:meth:`before_step`):
+        a setpoint the motion step sent the plant before it would be replaced unused."""
+        c = self._c
+        return self.mode is not None and c._modes.can_move and c._interp is not None
+
     # ------------------------------------------------------------------ boot
     def boot_payload(self) -> tuple[float, tuple[float, float, float]] | None:
         """The simulated tool's mass and centre of gravity (flange frame), for a scene that

@@ -117,6 +117,9 @@ _BLOCKED_SHORT_M = 0.001  # ... and is this far short of its goal
 SLEEP_SPEED = 1e-6
 """rad/s and m/s: every degree of freedom slower than this counts as at rest."""
 SLEEP_AFTER_TICKS = 25
+_ZERO6 = np.zeros(6)
+_ZERO6.setflags(write=False)  # the held setpoint's speed and acceleration, shared
+
 HOLD_TOLERANCE = (1e-12, 1e-9, 1e-6)
 """A setpoint within 1e-12 rad of the one held, with speeds below 1e-9 rad/s and accelerations
 below 1e-6 rad/s^2 (each moves a joint by about 1e-12 rad in a tick), is a hold.
@@ -254,7 +257,21 @@ class MujocoPlant:
         # scratch vectors, reused every physics step
         self._acc = np.zeros(model.nv)
         self._macc = np.zeros(model.nv)
-        self._substep_dt = (np.arange(self.n_substeps) - self.n_substeps)[:, None] * self._h
+        # (k - n) * h: the start of physics step k, relative to the tick's end
+        self._substep_dt = tuple((k - self.n_substeps) * self._h for k in range(self.n_substeps))
+        # views into MjData (fixed buffers): the arm's part of each vector, made once
+        av = self._av
+        self._arm_views = (
+            data.qpos[self._aq], data.qvel[av], data.ctrl[self._aa], self._acc[av],
+            self._macc[av], data.qfrc_bias[av], data.qfrc_passive[av],
+        )  # fmt: skip
+        # finger servos: set point velocity feed-forward kv / kp per step
+        self._fin_ff = tuple(
+            kv / (kp_f * self._h) for kv, kp_f in zip(self._fin_kv, self._fin_kp, strict=True)
+        )
+        self._a_ref: tuple[tuple[Vector, Vector, Vector], list[Vector]] | None = (
+            None  # (setpoint, per step) memo
+        )
 
         self._q_t = np.zeros(6)
         self._qd_t = np.zeros(6)
@@ -269,6 +286,7 @@ class MujocoPlant:
         self._hold_input = True  # the inputs of the coming tick are a hold (no new command)
         self._generation = 0  # counts stepped ticks: cached readings belong to one generation
         self._cache: dict[str, tuple[int, object]] = {}
+        self._base_is_world = False  # set by reset (_base_at_world_origin)
         self._jp = np.zeros((3, model.nv))  # flange_frame's Jacobian buffers
         self._jr = np.zeros((3, model.nv))
         self.reset([0.0] * 6)
@@ -366,7 +384,19 @@ class MujocoPlant:
         if getattr(self, "_push", None) is not None:
             self._push = None  # mj_resetData cleared xfrc_applied
         mujoco.mj_forward(m, d)
+        self._base_is_world = self._base_at_world_origin()
         self.wake()
+
+    def _base_at_world_origin(self) -> bool:
+        """True when the site ``base`` is the world frame for good (welded to the world, at
+        its origin, unrotated: the default scene); then the readings skip their transform
+        into the base frame, which would multiply by an identity. Checked at every reset."""
+        m, d, s = self._m, self._d, self._site_base
+        return (
+            int(m.body_weldid[m.site_bodyid[s]]) == 0
+            and d.site_xpos[s].tolist() == [0.0, 0.0, 0.0]
+            and d.site_xmat[s].tolist() == [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+        )
 
     def set_joint_target(self, q: JointValues, qd: JointValues, qdd: JointValues) -> None:
         """Setpoint the joints must reach at the end of the next tick.
@@ -378,10 +408,12 @@ class MujocoPlant:
         qd_t = as_joint_vector(qd, "target qd")
         qdd_t = as_joint_vector(qdd, "target qdd")
         q_tol, qd_tol, qdd_tol = HOLD_TOLERANCE
+        # in floats: this runs every tick of a motion, and a numpy reduction costs ~1 us
         if (
-            float(np.max(np.abs(q_t - self._q_t))) <= q_tol
-            and float(np.max(np.abs(qd_t))) <= qd_tol
-            and float(np.max(np.abs(qdd_t))) <= qdd_tol
+            max(map(abs, qd_t.tolist())) <= qd_tol
+            and max(map(abs, qdd_t.tolist())) <= qdd_tol
+            and max(abs(a - b) for a, b in zip(q_t.tolist(), self._q_t.tolist(), strict=True))
+            <= q_tol
         ):
             return  # a hold: the setpoint held so far stays (see the module docstring)
         self._hold_input = False
@@ -476,25 +508,36 @@ class MujocoPlant:
         self._tau_ticked = tau_cmd is not None
         m = self._m
         kp, kd = self._kp, self._kd
-        self._fin_before = tuple(self._fin_set)
-        # reference and its feed-forward, for the start of each physics step of this tick
-        q_t, qd_t, qdd_t = self._q_t, self._qd_t, self._qdd_t
-        dt = self._substep_dt  # (k - n) * h: start of step k, relative to the tick's end
-        q_r = q_t + dt * (qd_t + 0.5 * dt * qdd_t)
-        qd_r = qd_t + dt * qdd_t
-        a_ref = qdd_t + kp * q_r + kd * qd_r  # a = a_ref - kp q - kd qd
-        qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
-        aq, av, aa = self._aq, self._av, self._aa
+        fs = self._fin_set
+        self._fin_before = (fs[0], fs[1])
+        # reference and its feed-forward for the start of each physics step of this tick, in
+        # floats (the same operations in the same order as numpy's, so the same bits); a held
+        # setpoint keeps its list from the tick before
+        setpoint = (self._q_t, self._qd_t, self._qdd_t)
+        memo = self._a_ref
+        if memo is not None and all(a is b for a, b in zip(memo[0], setpoint, strict=True)):
+            a_ref = memo[1]
+        else:
+            q_l, qd_l, qdd_l = (v.tolist() for v in setpoint)
+            a_ref = []
+            for dt in self._substep_dt:
+                a_ref.append(
+                    np.array(
+                        [
+                            qdd + kp * (q + dt * (qd + 0.5 * dt * qdd)) + kd * (qd + dt * qdd)
+                            for q, qd, qdd in zip(q_l, qd_l, qdd_l, strict=True)
+                        ]
+                    )
+                )  # a = a_ref - kp q - kd qd
+            self._a_ref = (setpoint, a_ref)
+        qpos, ctrl = d.qpos, d.ctrl
         acc, macc = self._acc, self._macc
-        # views into MjData (fixed buffers): the arm's part of each vector, no copies per step
-        q_arm, v_arm, ctrl_arm = qpos[aq], qvel[av], ctrl[aa]
-        acc_arm, macc_arm = acc[av], macc[av]
-        bias_arm, passive_arm = d.qfrc_bias[av], d.qfrc_passive[av]
+        q_arm, v_arm, ctrl_arm, acc_arm, macc_arm, bias_arm, passive_arm = self._arm_views
         # finger set points: rate-limited towards the goal, never far ahead of the finger
-        fq, fa, fs = self._fq, self._fa, self._fin_set
+        fq, fa = self._fq, self._fa
         goal, step = self._fin_goal, self._fin_speed * h
         lead = 1.2 * self._force / min(self._fin_kp) + 0.001
-        ff = tuple(kv / (kp_f * h) for kv, kp_f in zip(self._fin_kv, self._fin_kp, strict=True))
+        ff = self._fin_ff
         # set points at their goal and fingers near them: the update below would change nothing
         # during this tick (a finger cannot move lead/2 in one tick while its servo holds it)
         fingers_idle = (
@@ -530,16 +573,18 @@ class MujocoPlant:
 
     def _end_tick(self) -> None:
         # the setpoint was for this tick only: hold it until a new one arrives
-        self._qd_t = np.zeros(6)
-        self._qdd_t = np.zeros(6)
+        if self._qd_t is not _ZERO6 or self._qdd_t is not _ZERO6:
+            self._qd_t = _ZERO6
+            self._qdd_t = _ZERO6
         if self._tau_ticked:
             self._q_t = np.array(self._d.qpos[self._aq])
         # at rest? (module docstring): a hold, finger set points still, every DOF slow
+        fs = self._fin_set
         if (
             self._hold_input
             and self._push is None
-            and tuple(self._fin_set) == self._fin_before
-            and float(np.max(np.abs(self._d.qvel))) < SLEEP_SPEED
+            and (fs[0], fs[1]) == self._fin_before
+            and max(map(abs, self._d.qvel.tolist())) < SLEEP_SPEED
         ):
             self._quiet_ticks += 1
             self._asleep = self._quiet_ticks >= SLEEP_AFTER_TICKS
@@ -704,6 +749,8 @@ class MujocoPlant:
         return self._to_base(out)
 
     def _to_base(self, w: Vector) -> Vector:
+        if self._base_is_world:
+            return w.copy()
         r = self._d.site_xmat[self._site_base].reshape(3, 3)  # world -> base: r.T
         return np.concatenate((r.T @ w[:3], r.T @ w[3:]))
 
@@ -715,6 +762,18 @@ class MujocoPlant:
         if hit is not None and hit[0] == self._generation:
             return hit[1]  # type: ignore[return-value]
         d, s = self._d, self._site_base
+        if self._base_is_world:
+            mass = self._tool_mass
+            if mass > 0.0:
+                com = self._tool_weights @ d.subtree_com[self._tool_roots]
+            else:
+                com = np.zeros(3)
+            fl = np.eye(4)
+            fl[:3, :3] = d.site_xmat[self._site_tool0].reshape(3, 3)
+            fl[:3, 3] = d.site_xpos[self._site_tool0]
+            value = (mass, com, self._m.opt.gravity.copy(), d.site_xpos[self._site_tcp].copy(), fl)
+            self._cache["tool"] = (self._generation, value)
+            return value
         rt, o = d.site_xmat[s].reshape(3, 3).T, d.site_xpos[s]
         mass = self._tool_mass
         com = (
@@ -747,11 +806,18 @@ class MujocoPlant:
         jp, jr = self._jp, self._jr
         mujoco.mj_jacSite(m, d, jp, jr, sid)
         b = self._site_base
-        rt = d.site_xmat[b].reshape(3, 3).T  # world -> base
         t = np.eye(4)
-        t[:3, :3] = rt @ d.site_xmat[sid].reshape(3, 3)
-        t[:3, 3] = rt @ (d.site_xpos[sid] - d.site_xpos[b])
-        jac = np.vstack((rt @ jp[:, self._av], rt @ jr[:, self._av]))
+        if self._base_is_world:
+            t[:3, :3] = d.site_xmat[sid].reshape(3, 3)
+            t[:3, 3] = d.site_xpos[sid]
+            jac = np.empty((6, 6))
+            jac[:3] = jp[:, self._av]
+            jac[3:] = jr[:, self._av]
+        else:
+            rt = d.site_xmat[b].reshape(3, 3).T  # world -> base
+            t[:3, :3] = rt @ d.site_xmat[sid].reshape(3, 3)
+            t[:3, 3] = rt @ (d.site_xpos[sid] - d.site_xpos[b])
+            jac = np.vstack((rt @ jp[:, self._av], rt @ jr[:, self._av]))
         value = (t, jac)
         self._cache["frame"] = (self._generation, value)
         return value
@@ -788,7 +854,7 @@ class MujocoPlant:
 
     def _check_warnings(self) -> None:
         counts = self._d.warning.number
-        if np.any(counts):
+        if counts.any():
             hit = [f"{_WARNING_NAMES[i]} (x{int(c)})" for i, c in enumerate(counts) if c]
             raise PhysicsError(f"MuJoCo warning at t={self._d.time:.4f} s: {', '.join(hit)}")
 

@@ -192,11 +192,11 @@ def as_joint_vector(values: JointValues, what: str) -> NDArray[np.float64]:
     Raises:
         ValueError: not six entries, or a NaN / infinity among them.
     """
-    if (  # the controller's own vectors: one check and a copy
+    if (  # the controller's own vectors: one check and a copy (a float sum: ~1 us less)
         type(values) is np.ndarray
         and values.shape == (6,)
         and values.dtype == np.float64
-        and math.isfinite(float(values.sum()))
+        and math.isfinite(sum(values.tolist()))
     ):
         return values.copy()
     v = np.asarray(values, dtype=np.float64).reshape(-1)

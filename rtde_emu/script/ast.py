@@ -67,10 +67,12 @@ class DeclKind(enum.Enum):
 
 @dataclass(frozen=True, slots=True)
 class Literal:
-    """A number, boolean or string literal."""
+    """A number, boolean or string literal; after resolution also a constant the resolver
+    folded (a negated number, a list or pose of constants: immutable values, see
+    ``script/values.py``), evaluated once at compile time instead of on every pass."""
 
     span: Span
-    value: int | float | bool | str
+    value: object
 
 
 @dataclass(frozen=True, slots=True)

@@ -51,6 +51,7 @@ from rtde_emu.script.availability import script_has
 from rtde_emu.script.builtins import BUILTINS, CONSTANTS, make_plan
 from rtde_emu.script.errors import ScriptSyntaxError, ScriptValueError
 from rtde_emu.script.parser import parse
+from rtde_emu.script.values import Pose
 from rtde_emu.versions import Version
 
 MAX_PROGRAM_CHARS = 1_000_000
@@ -86,6 +87,29 @@ def compile_script(text: str, version: Version | None = None) -> ast.Program:
         return _Resolver(version).program(module)
     except RecursionError:  # backstop; MAX_NESTING normally triggers first
         raise ScriptSyntaxError(f"compile_error_nesting_too_deep:{MAX_NESTING}:", 1, 1) from None
+
+
+def _fold(e: ast.ListExpr | ast.PoseExpr | ast.Unary) -> ast.Expr:
+    """A list, pose or negated number whose parts are constants, as one constant.
+
+    Lists and poses are immutable values (``script/values.py``), so one value can stand for
+    every evaluation: ``force_mode(p[0,0,0,0,0,0], [0,0,1,0,0,0], [0,0,-10,0,0,0], 2, ...)``
+    in a 500 Hz loop evaluates 5 constants instead of 26 nodes. Folds only what cannot fail:
+    a pose of non-numbers stays, so that its error still comes at run time with its position.
+    """
+    if isinstance(e, ast.Unary):
+        v = e.operand.value if isinstance(e.operand, ast.Literal) else None
+        if e.op == "-" and type(v) in (int, float):
+            return ast.Literal(e.span, -v)  # type: ignore[operator]
+        return e
+    if not all(isinstance(i, ast.Literal) for i in e.items):
+        return e
+    values = tuple(i.value for i in e.items)  # type: ignore[union-attr]
+    if isinstance(e, ast.ListExpr):
+        return ast.Literal(e.span, values)
+    if all(type(v) in (int, float) for v in values):
+        return ast.Literal(e.span, Pose.of(values))  # type: ignore[arg-type]
+    return e
 
 
 def _error(message: str, span: ast.Span) -> ScriptSyntaxError:
@@ -313,9 +337,9 @@ class _Resolver:
                 return ast.PoseExpr(e.span, self.exprs(e.indices, ctx, d))
             return replace(e, base=self.expr(base, ctx, d), indices=self.exprs(e.indices, ctx, d))
         if isinstance(e, ast.ListExpr | ast.PoseExpr):
-            return replace(e, items=self.exprs(e.items, ctx, d))
+            return _fold(replace(e, items=self.exprs(e.items, ctx, d)))
         if isinstance(e, ast.Unary):
-            return replace(e, operand=self.expr(e.operand, ctx, d))
+            return _fold(replace(e, operand=self.expr(e.operand, ctx, d)))
         if isinstance(e, ast.Binary | ast.Logical):
             return replace(e, left=self.expr(e.left, ctx, d), right=self.expr(e.right, ctx, d))
         if isinstance(e, ast.Call):

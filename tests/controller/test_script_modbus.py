@@ -168,10 +168,9 @@ def test_runstate_choices_set_digital_outputs_while_running_and_when_stopped() -
         )
         assert run_real_time(c) == []
         assert c.snapshot().output_bit_registers & 1  # high while running
-        for _ in range(100):  # the stopped values are written off the tick
+        deadline = time.monotonic() + 5.0  # the stopped values are written off the tick
+        while unit.coils(0, 2) != [False, False] and time.monotonic() < deadline:
             c.tick()
-            if unit.coils(0, 2) == [False, False]:
-                break
             time.sleep(0.01)
         assert unit.coils(0, 2) == [False, False]
         assert len(c._api.modbus) == 0

@@ -246,6 +246,26 @@ def test_bad_motion_target_is_a_runtime_error_at_the_call(start: Start) -> None:
     assert err is not None and (err.line, err.column) == (3, 3) and "6" in err.message
 
 
+def test_constant_lists_and_poses_are_fresh_on_every_pass(start: Start, robot: FakeRobot) -> None:
+    # the compiler folds constant lists and poses into one value; changing a variable that
+    # was set from one must not change what the next pass of the loop gets
+    start(
+        "def f():\n  i = 0\n  while i < 2:\n    q = [0.1, -0.2, 0, 0, 0, -0.0]\n"
+        "    movej(q)\n    q[0] = 5\n    x = p[0.3, 0, 0.2, 0, -3.14, 0]\n    movel(x)\n"
+        "    x[2] = 9\n    i = i + 1\n  end\nend"
+    ).run()
+    joint = ("movej", [0.1, -0.2, 0.0, 0.0, 0.0, 0.0], False, 1.4, 1.05, 0.0, 0.0)
+    line = ("movel", [0.3, 0.0, 0.2, 0.0, -3.14, 0.0], True, 1.2, 0.25, 0.0, 0.0)
+    assert robot.motions() == [joint, line, joint, line]
+
+
+def test_a_pose_of_a_string_is_still_a_runtime_error_at_its_position(start: Start) -> None:
+    r = start('def f():\n  x = 1\n  movel(p[0, 0, "a", 0, 0, 0])\nend')
+    r.run()
+    err = r.interp.error
+    assert err is not None and (err.line, err.column) == (3, 9), err
+
+
 # --- sleep and sync ----------------------------------------------------------------------------
 
 
