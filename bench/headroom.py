@@ -33,7 +33,7 @@ Targets (bench/README.md explains each figure):
      to the reference's.
   8. The tick that starts a move, in-process: for movej, movel, movep, movec, servoj, speedj,
      speedl and a blended movel, the longest tick from the one that starts the motion to the
-     10 after it (5 rounds: the worst and the median).
+     10 after it (5 rounds: the worst and the median) and the most CPU time one of them took.
 
 The probe is its own process with one thread and epoll over all its sockets, so it costs the
 measured server as little as possible and measures the reference and the emulator alike. The
@@ -533,7 +533,8 @@ def move_starts(rounds: int = MOVE_ROUNDS) -> dict[str, dict[str, float]]:
     home pose, the longest ``Controller.tick()`` from the one in which the arm starts to move
     (its target joint speeds leave zero) to the TICKS_AFTER_START after it (microseconds, wall
     clock, that tick's own CPU time, and its place after the start), worst and median over
-    ``rounds``; for BLENDED also the longest tick after those, to the program's end. Every
+    ``rounds``, and the most CPU time one of those ticks took (the emulator's own work, whatever
+    the machine's load); for BLENDED also the ticks after those, to the program's end. Every
     round resets the robot first."""
     from rtde_emu.app import build_controller, build_plant
     from rtde_emu.config import Config
@@ -544,6 +545,7 @@ def move_starts(rounds: int = MOVE_ROUNDS) -> dict[str, dict[str, float]]:
     pc, cpu = time.perf_counter_ns, time.thread_time_ns
     names = [*MOVE_PROGRAMS, f"{BLENDED} to its end"]
     worst: dict[str, list[tuple[float, float, int]]] = {name: [] for name in names}
+    most_cpu = dict.fromkeys(names, 0.0)
     for _ in range(rounds):
         for name, text in MOVE_PROGRAMS.items():
             c.reset()
@@ -564,6 +566,7 @@ def move_starts(rounds: int = MOVE_ROUNDS) -> dict[str, dict[str, float]]:
                 if len(ticks) == started + TICKS_AFTER_START + 1:
                     window = ticks[started:]
                     worst[name].append(max((w, u, k) for k, (w, u) in enumerate(window)))
+                    most_cpu[name] = max(most_cpu[name], *(u for _, u in window))
                     if name != BLENDED:
                         break
                 elif s.runtime_state.name != "PLAYING":  # BLENDED ended
@@ -572,14 +575,15 @@ def move_starts(rounds: int = MOVE_ROUNDS) -> dict[str, dict[str, float]]:
                 later = ticks[started + TICKS_AFTER_START + 1 :] or [(0.0, 0.0)]
                 w, u, k = max((w, u, k) for k, (w, u) in enumerate(later))
                 worst[names[-1]].append((w, u, k + TICKS_AFTER_START + 1))
+                most_cpu[names[-1]] = max(most_cpu[names[-1]], *(u for _, u in later))
     out = {}
     for name, w in worst.items():
         if len(w) < rounds:
-            out[name] = dict.fromkeys(("worst", "worst_cpu", "worst_at", "median"), math.nan)
+            out[name] = dict.fromkeys(("worst", "worst_cpu", "worst_at", "median", "cpu"), math.nan)
             continue
         wall, used, at = max(w)
         out[name] = {"worst": wall, "worst_cpu": used, "worst_at": at,
-                     "median": statistics.median(x for x, _, _ in w)}  # fmt: skip
+                     "median": statistics.median(x for x, _, _ in w), "cpu": most_cpu[name]}  # fmt: skip
     return out
 
 
@@ -796,9 +800,11 @@ def summary(res: dict[str, Any]) -> list[SummaryRow]:
             if math.isnan(worst)
             else f"worst {worst:.0f} us ({name})"
         )
+        busiest = max(m, key=lambda n: -1.0 if math.isnan(m[n]["cpu"]) else m[n]["cpu"])
         return (value, not over,
                 ("over 1 ms: " + ", ".join(over) if over else "all under 1 ms")
-                + f"; the worst tick's own CPU time {m[name]['worst_cpu']:.0f} us")  # fmt: skip
+                + f"; that tick's own CPU time {m[name]['worst_cpu']:.0f} us; the most CPU one"
+                f" tick took: {m[busiest]['cpu']:.0f} us ({busiest})")  # fmt: skip
 
     row("tick during movel, median / p99 (target 1)", "<= 120 / 300 us", "tick", tick)
     row("N emulators, arms moving, 1 client each + unread 30003 (target 4)",
@@ -859,14 +865,14 @@ def main() -> None:
         moves = move_starts(MOVE_ROUNDS)
         res["moves"] = moves
         rows.append(Row("8", f"longest tick from a move's start ({MOVE_ROUNDS} rounds)",
-                        "worst / median"))  # fmt: skip
+                        "worst / median / most CPU"))  # fmt: skip
         for name, v in moves.items():
             if math.isnan(v["worst"]):
                 rows.append(Row("8", f"{name}: the arm did not move", "-", "<= 1000 us", False))
                 continue
-            rows.append(Row("8", f"  {name}: at +{v['worst_at']}, CPU {v['worst_cpu']:.0f} us",
-                            f"{v['worst']:.0f} / {v['median']:.0f} us", "<= 1000 us",
-                            v["worst"] <= MOVE_START_LIMIT_US))  # fmt: skip
+            rows.append(Row("8", f"  {name}: worst at +{v['worst_at']}",
+                            f"{v['worst']:.0f} / {v['median']:.0f} / {v['cpu']:.0f} us",
+                            "<= 1000 us", v["worst"] <= MOVE_START_LIMIT_US))  # fmt: skip
         print("target 8 done", flush=True)
 
     procs: list[subprocess.Popen[bytes]] = []
@@ -1010,9 +1016,9 @@ def main() -> None:
         for p in procs:
             stop(p)
         # the figures measured so far, also when a later target could not run
-        print(f"\n{'target':<7} {'figure':<48} {'value':>16}  {'goal':<14} met")
+        print(f"\n{'target':<7} {'figure':<48} {'value':>25}  {'goal':<14} met")
         for r in rows:
-            print(f"{r.target:<7} {r.figure:<48} {r.value:>16}  {r.goal:<14} {verdict(r.met)}")
+            print(f"{r.target:<7} {r.figure:<48} {r.value:>25}  {r.goal:<14} {verdict(r.met)}")
         print(f"load at the end: {os.getloadavg()[0]:.2f}")
         print("\nIssue #20, 'Twice the robots per core while they move':\n")
         print("| figure | measured | goal | met | reference / context |")
