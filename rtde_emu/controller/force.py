@@ -466,7 +466,8 @@ class ForceControl:
 
     def _admittance(self, m: _Mode) -> None:
         # In Python floats on 3- and 6-lists (numpy costs ~1 us a call on vectors this small,
-        # and this runs every tick of a mode); numpy only for the 6x6 least-squares step.
+        # and this runs every tick of a mode), one loop per quantity rather than a list per
+        # intermediate; numpy only for the 6x6 least-squares step.
         c = self._c
         plant = c.plant
         q_target = c._target_q
@@ -476,32 +477,36 @@ class ForceControl:
         t_m = self._motion_pose(self._q_motion).tolist()
         t_a_np, jac = self._flange_at_tcp()
         t_a = t_a_np.tolist()
-        rt = self._task_rotation(m, t_a_np).tolist()
-        wl = self.wrench().tolist()
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = self._task_rotation(m, t_a_np).tolist()
+        rt = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
+        w0, w1, w2, w3, w4, w5 = self.wrench().tolist()
         # the measurement in the task frame: rt.T @ force, rt.T @ torque
-        meas = [rt[0][i] * wl[0] + rt[1][i] * wl[1] + rt[2][i] * wl[2] for i in range(3)] + [
-            rt[0][i] * wl[3] + rt[1][i] * wl[4] + rt[2][i] * wl[5] for i in range(3)
-        ]
-        sel = m.sel
-        err = [(m.wrench[i] + meas[i]) * sel[i] for i in range(6)]
+        meas = (
+            r00 * w0 + r10 * w1 + r20 * w2,
+            r01 * w0 + r11 * w1 + r21 * w2,
+            r02 * w0 + r12 * w1 + r22 * w2,
+            r00 * w3 + r10 * w4 + r20 * w5,
+            r01 * w3 + r11 * w4 + r21 * w5,
+            r02 * w3 + r12 * w4 + r22 * w5,
+        )
+        sel, cmd, lim, v_old = m.sel, m.wrench, m.lim, m.v
         # free space: a fast approach; an axis that feels a contact: the gain the contact's
         # stiffness allows (a stable force loop), for a while after the contact too
         step = c.step_count
-        if m.kind == "force":
-            until = m.contact_until
-            for i in range(6):
-                if abs(meas[i]) > CONTACT_N[i]:
-                    until[i] = step + CONTACT_HOLD_TICKS
-            gains = [_CONTACT_GAIN_L[i] if until[i] >= step else _FREE_GAIN_L[i] for i in range(6)]
-        else:
-            gains = [m.gain] * 3 + [m.rot_gain] * 3
+        force = m.kind == "force"
+        until = m.contact_until
         scaling = self.gain_scaling
-        lim = m.lim
         alpha = 0.3 + 0.7 * self.damping
-        v_old = m.v
         v_des = [0.0] * 6
         for i in range(6):
-            v = min(max(gains[i] * scaling * err[i], -lim[i]), lim[i])
+            mi = meas[i]
+            if force:
+                if abs(mi) > CONTACT_N[i]:
+                    until[i] = step + CONTACT_HOLD_TICKS
+                gain = _CONTACT_GAIN_L[i] if until[i] >= step else _FREE_GAIN_L[i]
+            else:
+                gain = m.gain if i < 3 else m.rot_gain
+            v = min(max(gain * scaling * ((cmd[i] + mi) * sel[i]), -lim[i]), lim[i])
             # damping: a compliant axis speeds up at once, and slows down at the damping's rate
             if abs(v) < abs(v_old[i]):
                 v = v_old[i] + alpha * (v - v_old[i])
@@ -509,37 +514,53 @@ class ForceControl:
         m.v = v_des
         dt = TICK_S
         # translation
-        p_m = (t_m[0][3], t_m[1][3], t_m[2][3])
-        p_a = (t_a[0][3], t_a[1][3], t_a[2][3])
+        pmx, pmy, pmz = t_m[0][3], t_m[1][3], t_m[2][3]
+        pax, pay, paz = t_a[0][3], t_a[1][3], t_a[2][3]
         if m.ftype == 2:
-            pm_task = [rt[0][i] * p_m[0] + rt[1][i] * p_m[1] + rt[2][i] * p_m[2] for i in range(3)]
             if m.s is None:
-                m.s = [rt[0][i] * p_a[0] + rt[1][i] * p_a[1] + rt[2][i] * p_a[2] for i in range(3)]
+                m.s = [
+                    r00 * pax + r10 * pay + r20 * paz,
+                    r01 * pax + r11 * pay + r21 * paz,
+                    r02 * pax + r12 * pay + r22 * paz,
+                ]
             s_task = m.s
-            for i in range(3):
-                s_task[i] += v_des[i] * dt
-            off = [sel[i] * (s_task[i] - pm_task[i]) for i in range(3)]
-            p_des = [
-                p_m[k] + rt[k][0] * off[0] + rt[k][1] * off[1] + rt[k][2] * off[2] for k in range(3)
-            ]
+            s_task[0] += v_des[0] * dt
+            s_task[1] += v_des[1] * dt
+            s_task[2] += v_des[2] * dt
+            o0 = sel[0] * (s_task[0] - (r00 * pmx + r10 * pmy + r20 * pmz))
+            o1 = sel[1] * (s_task[1] - (r01 * pmx + r11 * pmy + r21 * pmz))
+            o2 = sel[2] * (s_task[2] - (r02 * pmx + r12 * pmy + r22 * pmz))
+            pdx = pmx + r00 * o0 + r01 * o1 + r02 * o2
+            pdy = pmy + r10 * o0 + r11 * o1 + r12 * o2
+            pdz = pmz + r20 * o0 + r21 * o1 + r22 * o2
         else:
             dp = m.dp
-            for k in range(3):
-                dp[k] += (rt[k][0] * v_des[0] + rt[k][1] * v_des[1] + rt[k][2] * v_des[2]) * dt
-            p_des = [p_m[k] + dp[k] for k in range(3)]
+            dp[0] += (r00 * v_des[0] + r01 * v_des[1] + r02 * v_des[2]) * dt
+            dp[1] += (r10 * v_des[0] + r11 * v_des[1] + r12 * v_des[2]) * dt
+            dp[2] += (r20 * v_des[0] + r21 * v_des[1] + r22 * v_des[2]) * dt
+            pdx, pdy, pdz = pmx + dp[0], pmy + dp[1], pmz + dp[2]
         # rotation
         if sel[3] or sel[4] or sel[5]:
             w_step = [(rt[k][0] * v_des[3] + rt[k][1] * v_des[4] + rt[k][2] * v_des[5]) * dt
                       for k in range(3)]  # fmt: skip
             m.r_off = _mat3(rotvec_to_rows(w_step), m.r_off)
-        r_des = _mat3(m.r_off, [row[:3] for row in t_m[:3]])
+        r_des = _mat3(m.r_off, t_m)
         # deviation of the non-compliant axes (actual vs. what the program set)
-        d_pos = [p_a[k] - p_des[k] for k in range(3)]
-        r_a = [row[:3] for row in t_a[:3]]
+        d_pos = (pax - pdx, pay - pdy, paz - pdz)
         # r_des @ r_a.T
-        r_e = [[r_des[i][0] * r_a[j][0] + r_des[i][1] * r_a[j][1] + r_des[i][2] * r_a[j][2]
-                for j in range(3)] for i in range(3)]  # fmt: skip
-        rot_err = rotvec_of(*r_e[0], *r_e[1], *r_e[2])
+        ra0, ra1, ra2 = t_a[0], t_a[1], t_a[2]
+        rd0, rd1, rd2 = r_des
+        rot_err = rotvec_of(
+            rd0[0] * ra0[0] + rd0[1] * ra0[1] + rd0[2] * ra0[2],
+            rd0[0] * ra1[0] + rd0[1] * ra1[1] + rd0[2] * ra1[2],
+            rd0[0] * ra2[0] + rd0[1] * ra2[1] + rd0[2] * ra2[2],
+            rd1[0] * ra0[0] + rd1[1] * ra0[1] + rd1[2] * ra0[2],
+            rd1[0] * ra1[0] + rd1[1] * ra1[1] + rd1[2] * ra1[2],
+            rd1[0] * ra2[0] + rd1[1] * ra2[1] + rd1[2] * ra2[2],
+            rd2[0] * ra0[0] + rd2[1] * ra0[1] + rd2[2] * ra0[2],
+            rd2[0] * ra1[0] + rd2[1] * ra1[1] + rd2[2] * ra1[2],
+            rd2[0] * ra2[0] + rd2[1] * ra2[1] + rd2[2] * ra2[2],
+        )
         for i in range(6):
             if not sel[i] and lim[i] > 0.0:
                 vec = d_pos if i < 3 else rot_err

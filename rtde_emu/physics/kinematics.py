@@ -7,10 +7,10 @@ in the robot base frame, metres and radians.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from functools import lru_cache
-from typing import cast
+from functools import lru_cache, wraps
+from typing import TypeVar, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,7 +21,29 @@ from rtde_emu.physics.robots import RobotModel
 Mat4 = NDArray[np.float64]
 
 
-@lru_cache(maxsize=8)
+_T = TypeVar("_T")
+
+
+def _per_model(fn: Callable[[RobotModel], _T]) -> Callable[[RobotModel], _T]:
+    """Memoise ``fn`` per model object, by identity: a RobotModel hashes all of its ~40
+    fields (tens of microseconds), and the functions below run on every tick of a motion."""
+    memo: dict[int, tuple[RobotModel, _T]] = {}
+
+    @wraps(fn)
+    def wrapper(model: RobotModel) -> _T:
+        hit = memo.get(id(model))
+        if hit is not None and hit[0] is model:
+            return hit[1]
+        value = fn(model)
+        if len(memo) >= 64:  # models made on the fly (tests): forget the oldest
+            memo.pop(next(iter(memo)))
+        memo[id(model)] = (model, value)
+        return value
+
+    return wrapper
+
+
+@_per_model
 def _dh_constants(model: RobotModel) -> tuple[NDArray[np.float64], ...]:
     alpha = np.asarray(model.dh_alpha, dtype=float)
     return (
@@ -158,7 +180,7 @@ EXACT_ORIENTATION_ERROR = 1e-10
 _POLISH_LIMIT = 1e-4
 
 
-@lru_cache(maxsize=16)
+@_per_model
 def _geom(model: RobotModel) -> RobotModel:
     """Check once per model that the DH table has the UR structure the closed form assumes."""
     a, d, al = model.dh_a, model.dh_d, model.dh_alpha
@@ -449,7 +471,7 @@ def jacobian(
 Vec6 = tuple[float, float, float, float, float, float]
 
 
-@lru_cache(maxsize=8)
+@_per_model
 def _dh_rows(model: RobotModel) -> tuple[tuple[float, float, float, float, float], ...]:
     return tuple(
         (

@@ -680,7 +680,7 @@ class MujocoPlant:
         cls = self._geom_class
         names = self._geom_body_name
         pairs: set[tuple[str, str]] = set()
-        for g1, g2 in d.contact.geom[:ncon]:
+        for g1, g2 in d.contact.geom[:ncon].tolist():
             c1, c2 = cls[g1], cls[g2]
             if c1 < _ROBOT and c2 < _ROBOT:
                 continue  # the robot is not involved
@@ -734,18 +734,25 @@ class MujocoPlant:
             return self._to_base(out) if pushed else out
         tcp = d.site_xpos[self._site_tcp]
         # the tool's contacts, all at once: one mj_contactForce each, the rest vectorised
+        # (column products and dot products: np.cross and einsum cost ~10 us each here)
         geoms = d.contact.geom[:ncon]
         t1, t2 = self._tool_arr[geoms[:, 0]], self._tool_arr[geoms[:, 1]]
         idx = np.nonzero(t1 != t2)[0]
         f = np.empty((len(idx), 6))
         for row, i in enumerate(idx.tolist()):
             mujoco.mj_contactForce(m, d, i, f[row])
-        frames = d.contact.frame[idx].reshape(-1, 3, 3)  # rows: normal, tangent 1, tangent 2
-        sign = np.where(t2[idx], 1.0, -1.0)[:, None]  # the force on geom 2 is +f
-        force = sign * np.einsum("kji,kj->ki", frames, f[:, :3])
-        torque = sign * np.einsum("kji,kj->ki", frames, f[:, 3:])
+        f *= np.where(t2[idx], 1.0, -1.0)[:, None]  # the force on geom 2 is +f
+        fr = d.contact.frame[idx]  # per contact: normal, tangent 1, tangent 2 (world)
+        n, u, w = fr[:, 0:3], fr[:, 3:6], fr[:, 6:9]
+        force = f[:, 0:1] * n + f[:, 1:2] * u + f[:, 2:3] * w
+        torque = f[:, 3:4] * n + f[:, 4:5] * u + f[:, 5:6] * w
+        rx, ry, rz = (d.contact.pos[idx] - tcp).T  # lever arms from the TCP
+        fx, fy, fz = force.T
         out[:3] += force.sum(axis=0)
-        out[3:] += np.cross(d.contact.pos[idx] - tcp, force).sum(axis=0) + torque.sum(axis=0)
+        out[3:] += torque.sum(axis=0)
+        out[3] += float(ry @ fz - rz @ fy)
+        out[4] += float(rz @ fx - rx @ fz)
+        out[5] += float(rx @ fy - ry @ fx)
         return self._to_base(out)
 
     def _to_base(self, w: Vector) -> Vector:
