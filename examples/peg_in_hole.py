@@ -9,13 +9,12 @@ The hole is 1 mm wider than the peg on each side, and the peg is brought over it
 (as a taught position or a camera would leave it). Pressing down in force mode, the tool
 moves in a widening spiral until the peg's tip enters the hole; then x and y follow the
 hole's walls (zero force there) while z pushes the peg to the bottom: the search UR's
-force-control examples describe. ur_rtde moves the arm, the Hand-E is driven
-through the Robotiq socket on port 63352, as on a real UR3e with a Robotiq Hand-E.
+force-control examples describe, run on the controller as a URScript function. ur_rtde
+moves the arm and sends the search, the Hand-E is driven through the Robotiq socket on port
+63352, as on a real UR3e with a Robotiq Hand-E.
 """
 
-import math
 import sys
-import time
 
 import rtde_control
 import rtde_receive
@@ -38,75 +37,72 @@ PITCH = 0.0008  # spiral: radius growth per turn (below the 1 mm clearance, so n
 TANGENTIAL = 0.008  # spiral: tool speed along the path, m/s
 ENGAGED = 0.001  # the peg's tip has entered the hole once the tool sank this far
 DROP = 0.004  # the peg is in when the tool has sunk this far below the block's top
-SEARCH_S = 30.0  # give up after this long
+SEARCH_S = 20.0  # give up after this long (robot time)
 SETTLE_S = 1.5  # time for an engaged peg to slide in once x/y follow the hole
 
 
-def spiral_search(
-    c: "rtde_control.RTDEControlInterface", r: "rtde_receive.RTDEReceiveInterface"
-) -> bool:
-    """Press down in force mode and widen a spiral until the tool sinks: True once the peg is in.
+SEARCH = """\
+zero_ftsensor()
+contact_z = {contact_z}
+a = {pitch} / (2 * 3.14159265359)
+theta = 0.0
+elapsed = 0.0
+rearm = 0.0
+found = False
+press = [0, 0, -{press}, 0, 0, 0]
+force_mode(p[0, 0, 0, 0, 0, 0], [0, 0, 1, 0, 0, 0], press, 2, [0.1, 0.1, 0.02, 1, 1, 1])
+while (not found) and elapsed < {search_s}:
+  radius = a * theta
+  omega = {tangential} / sqrt(radius * radius + a * a)
+  vx = a * omega * cos(theta) - radius * omega * sin(theta)
+  vy = a * omega * sin(theta) + radius * omega * cos(theta)
+  speedl([vx, vy, 0, 0, 0, 0], 0.5, 0.002)
+  theta = theta + omega * 0.002
+  elapsed = elapsed + 0.002
+  if elapsed >= rearm and get_actual_tcp_pose()[2] < contact_z - {engaged}:
+    stopl(0.5)
+    force_mode(p[0, 0, 0, 0, 0, 0], [1, 1, 1, 0, 0, 0], press, 2, [0.02, 0.02, 0.02, 1, 1, 1])
+    settle = 0.0
+    while (not found) and settle < {settle_s}:
+      sync()
+      settle = settle + 0.002
+      if get_actual_tcp_pose()[2] < contact_z - {drop}:
+        found = True
+      end
+    end
+    elapsed = elapsed + settle
+    if not found:
+      force_mode(p[0, 0, 0, 0, 0, 0], [0, 0, 1, 0, 0, 0], press, 2, [0.1, 0.1, 0.02, 1, 1, 1])
+      rearm = elapsed + 1.0
+    end
+  end
+end
+stopl(0.5)
+if found:
+  sleep(2.0)
+end
+end_force_mode()
+"""
+"""The search, as a URScript function run on the controller (see :func:`spiral_search`)."""
 
-    Each time the peg's tip catches the hole, the spiral pauses while x/y follow the walls
-    (:func:`_slide_in`); a peg that stays wedged is steered on along the spiral. Force mode
-    stays on afterwards (still pressing down) until ``forceModeStop``.
+
+def spiral_search(c: "rtde_control.RTDEControlInterface") -> None:
+    """Press down in force mode and widen a spiral until the peg's tip enters the hole.
+
+    The search runs on the controller, as UR's force-control examples do: a URScript function
+    sent with ``sendCustomScriptFunction``, one ``speedl`` per 2 ms control cycle, so its
+    path does not depend on this program's timing. Each time the tool sinks (the tip caught
+    the hole), the spiral pauses while x/y follow the hole's walls at zero force and z keeps
+    pressing; the peg slides in, or, still wedged after SETTLE_S, is steered on along the
+    spiral. Once in, it is pushed home for 2 s, then force mode ends. ur_rtde returns when the
+    function has ended and loads its own control script again.
     """
-    contact_z = BLOCK_TOP + PEG_BELOW_TCP
-    a = PITCH / (2 * math.pi)  # radius = a * theta
-    start = last = time.monotonic()
-    theta = 0.0
-    _press(c)
-    rearm = start  # when a caught tip may pause the spiral again
-    while last - start < SEARCH_S:
-        t = c.initPeriod()
-        radius = a * theta
-        omega = TANGENTIAL / math.hypot(radius, a)  # constant speed along the spiral
-        vx = a * omega * math.cos(theta) - radius * omega * math.sin(theta)
-        vy = a * omega * math.sin(theta) + radius * omega * math.cos(theta)
-        c.speedL([vx, vy, 0.0, 0.0, 0.0, 0.0], 0.5, 0.0)
-        if last >= rearm and r.getActualTCPPose()[2] < contact_z - ENGAGED:
-            c.speedStop(0.5)
-            time.sleep(0.02)  # as in _press: one command per controller cycle
-            if _slide_in(c, r, contact_z):
-                return True
-            _press(c)  # wedged: steer on, and leave it a second before pausing again
-            rearm = time.monotonic() + 1.0
-        c.waitPeriod(t)
-        now = time.monotonic()
-        theta += omega * (now - last)
-        last = now
-    c.speedStop(0.5)
-    return False
-
-
-def _press(c: "rtde_control.RTDEControlInterface") -> None:
-    """Force mode for the spiral: z presses down, x/y/rotations follow the speed commands."""
-    task_frame = [0.0] * 6  # base frame
-    compliant = [0, 0, 1, 0, 0, 0]
-    wrench = [0.0, 0.0, -PRESS_N, 0.0, 0.0, 0.0]
-    limits = [0.1, 0.1, 0.02, 1.0, 1.0, 1.0]  # z at most 2 cm/s
-    c.forceMode(task_frame, compliant, wrench, 2, limits)
-    # ur_rtde hands force mode and speed commands to the control script without waiting for
-    # them to be taken, and the controller reads its input registers once per 2 ms cycle: two
-    # commands in one cycle and only the last one counts. Give force mode a few cycles first.
-    time.sleep(0.02)
-
-
-def _slide_in(
-    c: "rtde_control.RTDEControlInterface", r: "rtde_receive.RTDEReceiveInterface", contact_z: float
-) -> bool:
-    """The tip is in: stop steering and let x/y follow the hole's walls (zero force there)
-    while z keeps pressing, so that a peg caught on the rim centres itself instead of being
-    dragged along it. True once the tool has sunk DROP below the block's top."""
-    wrench = [0.0, 0.0, -PRESS_N, 0.0, 0.0, 0.0]
-    limits = [0.02, 0.02, 0.02, 1.0, 1.0, 1.0]
-    c.forceMode([0.0] * 6, [1, 1, 1, 0, 0, 0], wrench, 2, limits)
-    deadline = time.monotonic() + SETTLE_S
-    while time.monotonic() < deadline:
-        if r.getActualTCPPose()[2] < contact_z - DROP:
-            return True
-        time.sleep(0.01)
-    return False
+    script = SEARCH.format(
+        contact_z=BLOCK_TOP + PEG_BELOW_TCP, pitch=PITCH, press=PRESS_N, search_s=SEARCH_S,
+        tangential=TANGENTIAL, engaged=ENGAGED, settle_s=SETTLE_S, drop=DROP,
+    )  # fmt: skip
+    if not c.sendCustomScriptFunction("spiral_search", script):
+        sys.exit("the controller did not run the search")
 
 
 def main() -> None:
@@ -127,14 +123,10 @@ def main() -> None:
     c.moveL([*above, SAFE_Z, *DOWN], SPEED, ACCEL)
     c.moveL([*above, BLOCK_TOP + PEG_BELOW_TCP + 0.01, *DOWN], SPEED / 4, ACCEL)  # 1 cm above
 
-    c.zeroFtSensor()
-    inserted = spiral_search(c, r)
-    if inserted:
-        time.sleep(2.0)  # still in force mode: the peg is pushed home, straight down
-    c.forceModeStop()
-    if not inserted:
-        sys.exit("the spiral search did not find the hole")
+    spiral_search(c)
     sunk = BLOCK_TOP + PEG_BELOW_TCP - r.getActualTCPPose()[2]
+    if sunk < DROP:
+        sys.exit("the spiral search did not find the hole")
     gripper.move(0)  # let go: the peg stays in the hole (or, if it jammed, drops to its bottom)
     pose = r.getActualTCPPose()
     c.moveL([pose[0], pose[1], SAFE_Z, *DOWN], SPEED, ACCEL)

@@ -130,10 +130,6 @@ PEG_EXAMPLE = ROOT / "examples" / "peg_in_hole.py"
 HOLE = (-0.10, -0.30)  # the hole's centre in models/scenes/peg_in_hole.xml
 
 
-# Opt-in (RTDE_EMU_SLOW=1): the search is a real client's 500 Hz speedL loop in contact, and
-# whether the peg's first catch on the rim wedges depends on that loop's timing; on a loaded
-# 2-core machine it still fails about 1 run in 10, which make test must not.
-@pytest.mark.slow
 def test_a_force_mode_spiral_search_inserts_the_peg(emulator: Callable[..., Robot]) -> None:
     robot = emulator("--scene", "peg_in_hole")
     run = subprocess.run(
