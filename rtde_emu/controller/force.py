@@ -380,7 +380,9 @@ class ForceControl:
                         f"Protective stop: joint {i} speed {abs(qd[i]):.2f} rad/s beyond its "
                         f"limit {model.qd_max[i]:.2f} rad/s in torque control"
                     )
-                if not model.q_min[i] <= q[i] <= model.q_max[i]:
+                if not model.q_min[i] <= q[i] <= model.q_max[i] and not (
+                    i == 5 and model.wrist3_unlimited  # the UR3e's wrist 3 turns without end
+                ):
                     return f"Protective stop: joint {i} position limit in torque control"
         if not c._modes.can_move:
             return None

@@ -3,11 +3,14 @@ on the MuJoCo plant in the default scene, ticked (no sleeping)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from rtde_emu.controller.controller import Controller
 from rtde_emu.physics.mujoco_plant import MujocoPlant
+from rtde_emu.physics.robots import UR3E, UR5E, RobotModel
 from rtde_emu.state import MessageKind
 
 PRESS = """def press():
@@ -58,6 +61,21 @@ def test_force_mode_presses_the_table_with_10_n_and_holds_it() -> None:
     assert min(settled) > 9.5 and max(settled) < 10.5
     assert s.tcp_force_scalar == pytest.approx(10.0, abs=0.5)
     assert s.actual_TCP_pose[2] == pytest.approx(0.0, abs=1e-3)  # the fingertips on the table
+
+
+def test_force_mode_takes_the_type_as_a_whole_float_as_ur_external_control_computes_it() -> None:
+    # UR's External Control script: force_type = raw_command[20] / MULT_jointstate (2.0)
+    c = _controller()
+    c.load_script(PRESS.replace("0,0,0], 2, [0.1", "0,0,0], 4000000 / 2000000, [0.1"))
+    c.run_for(2.0)
+    s = c.snapshot()
+    assert c._force.mode is not None and not s.is_protective_stopped
+    assert s.tcp_force_scalar == pytest.approx(10.0, abs=0.5)
+    c = _controller()
+    c.load_script(PRESS.replace("0,0,0], 2, [0.1", "0,0,0], 2.5, [0.1"))
+    c.run_for(2.0)
+    errors = [m for m in c.drain_messages(0) if m.kind is MessageKind.RUNTIME_EXCEPTION]
+    assert errors and "type must be 1, 2 or 3" in errors[0].text and errors[0].line == 5
 
 
 def test_end_force_mode_holds_where_the_arm_is_and_the_contact_stays_tolerated() -> None:
@@ -144,6 +162,25 @@ def test_direct_torque_beyond_the_speed_limit_is_a_protective_stop() -> None:
     c.run_for(3.0)
     assert c.snapshot().is_protective_stopped
     assert any("speed" in t for t in _safety(c))
+
+
+@pytest.mark.parametrize("arm", [UR3E, UR5E], ids=["UR3e", "UR5e"])
+def test_a_torque_turns_wrist_3_beyond_a_turn_where_it_has_no_limit(arm: RobotModel) -> None:
+    # UR's direct_torque_control example turns wrist 3 back and forth with 2.5 Nm: on a UR3e
+    # (wrist 3 without end stops) that is no position limit, on a UR5e (+-360 deg) it is
+    c = Controller(MujocoPlant(arm=arm), model=arm)
+    c.run_for(0.1)
+    c.load_script(
+        "def w():\n  while True:\n    direct_torque([0,0,0,0,0,1.5], friction_comp=True)\n"
+        "  end\nend\n"
+    )
+    c.run_for(8.0)
+    s = c.snapshot()
+    if arm.wrist3_unlimited:
+        assert s.actual_q[5] > 2 * math.pi and not s.is_protective_stopped
+    else:
+        assert s.is_protective_stopped
+        assert any("joint 5 position limit" in t for t in _safety(c))
 
 
 def test_a_declared_payload_1_kg_too_light_reads_9_8_n() -> None:
