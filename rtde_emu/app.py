@@ -51,7 +51,7 @@ from rtde_emu.server.recorder import RecordingError
 from rtde_emu.server.rtde import RtdeServerConnection
 from rtde_emu.server.script_port import SCRIPT_RECEIVE_BUFFER, BriefScriptConnection
 from rtde_emu.server.tools import ToolOptions, Tools
-from rtde_emu.server.worker import release
+from rtde_emu.server.worker import DaemonWorker, release
 
 if TYPE_CHECKING:
     from rtde_emu.server.robot_api import RobotApi
@@ -151,6 +151,8 @@ class Emulator:
             s.close()
         self.hub.close_all()
         self.runner.stop()
+        if isinstance(self.controller.planner, DaemonWorker):
+            self.controller.planner.shutdown(wait=False, cancel_futures=True)
         if self.http is not None:
             await self.http.close()
         if self.robot_api is not None:
@@ -208,6 +210,9 @@ async def _open_ports(
 ) -> Emulator:
     loop = asyncio.get_running_loop()
     hub = Hub(controller, loop)
+    # movel/movep/movec are planned on a thread of their own, not in the tick
+    # (controller/planning.py); a daemon thread: a plan in progress never delays the exit
+    controller.planner = DaemonWorker("rtde-emu-planner")
     runner = Runner(
         controller,
         period_s=config.period_s,

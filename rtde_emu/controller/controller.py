@@ -27,7 +27,7 @@ import collections
 import dataclasses
 import threading
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future
+from concurrent.futures import Executor, Future
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -43,6 +43,7 @@ from rtde_emu.controller.modes import (
     RobotEvent,
     SafetyEvent,
 )
+from rtde_emu.controller.planning import PlannedMotion, PlanRefusal
 from rtde_emu.controller.policy import ControlPolicy, Entry, Refusal
 from rtde_emu.controller.programs import (
     LoadedProgram,
@@ -169,6 +170,9 @@ class Controller:
         self._target_qd = np.zeros(6)
         self._target_qdd = np.zeros(6)
         self._motion: Any = None
+        # where movel/movep/movec are planned: an executor (the app's planner thread), or None
+        # to plan in the call (controller/planning.py)
+        self.planner: Executor | None = None
         self._program: Program | None = None
         self._interp: Interpreter | None = None
         self._runtime = RuntimeState.STOPPED
@@ -882,23 +886,38 @@ class Controller:
         self._motion = motion
         return MotionHandleImpl(self, motion)
 
+    def _hold(self) -> None:
+        # holding still: tell the plant once (it holds its last setpoint), so a robot at
+        # rest costs nothing here and the plant may sleep (physics/mujoco_plant.py); in
+        # force mode or freedrive the force controller sets the setpoint instead
+        if self._force.sets_target:
+            self._target_qdd = _ZERO6
+            return
+        if self._held_q is not self._target_q or self._target_qd is not _ZERO6:
+            self._target_qd = _ZERO6
+            self._target_qdd = _ZERO6
+            self.plant.set_joint_target(self._target_q, _ZERO6, _ZERO6)
+            self._held_q = self._target_q
+
     def _step_motion(self) -> None:
         motion = self._motion
         if motion is None or not self._modes.powered:
             if not self._modes.powered:
                 self._motion = None
-            # holding still: tell the plant once (it holds its last setpoint), so a robot at
-            # rest costs nothing here and the plant may sleep (physics/mujoco_plant.py); in
-            # force mode or freedrive the force controller sets the setpoint instead
-            if self._force.sets_target:
-                self._target_qdd = _ZERO6
-                return
-            if self._held_q is not self._target_q or self._target_qd is not _ZERO6:
-                self._target_qd = _ZERO6
-                self._target_qdd = _ZERO6
-                self.plant.set_joint_target(self._target_q, _ZERO6, _ZERO6)
-                self._held_q = self._target_q
+            self._hold()
             return
+        if type(motion) is PlannedMotion:
+            if not motion.poll():
+                self._hold()  # the plan is being made off the tick (controller/planning.py)
+                return
+            if motion.error is not None:
+                self._motion = None
+                if motion.refusal is PlanRefusal.PROTECTIVE_STOP:
+                    self._protective_stop(motion.error)
+                # else the motion handle raises the error at the call (script_api.py)
+                self._hold()
+                return
+            motion = self._motion = motion.planned  # ready: it starts in this tick
         # The speed slider scales time, not the path: the motion reports its own scaled speeds.
         slider = self._regs.speed_slider if self._regs.speed_slider is not None else 1.0
         motion.speed_scale = slider * self._pause_scale  # pause/resume ramp (dashboard pause)

@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING, TypeVar
 import numpy as np
 
 from rtde_emu.controller.modes import SCRIPT_PROTECTIVE_STOP_CODE
+from rtde_emu.controller.planning import PlannedMotion, PlanRefusal, submit_plan
 from rtde_emu.controller.registers import Registers
 from rtde_emu.controller.script_devices import DevicesMixin
 from rtde_emu.controller.script_sockets import ScriptSockets
@@ -100,6 +101,29 @@ class MotionHandleImpl:
     def cancel(self) -> None:
         c = self._controller
         if c._motion is self._motion and not getattr(self._motion, "done", False):
+            c._begin_stop(CANCEL_DECEL)
+
+
+class _PlannedHandle(MotionHandleImpl):
+    """The handle of a move planned off the tick (controller/planning.py): done when neither
+    the plan nor the motion it became is in the slot; a plan refused with a runtime error
+    raises it here, at the call the script is waiting on."""
+
+    __slots__ = ()
+
+    def is_done(self) -> bool:
+        m = self._motion
+        assert isinstance(m, PlannedMotion)
+        if m.error is not None and m.refusal is PlanRefusal.RUNTIME_ERROR:
+            raise RobotApiError(m.error)
+        cur = self._controller._motion
+        return not (cur is m or (m.planned is not None and cur is m.planned))
+
+    def cancel(self) -> None:
+        c = self._controller
+        m = self._motion
+        assert isinstance(m, PlannedMotion)
+        if c._motion is m or (m.planned is not None and c._motion is m.planned):
             c._begin_stop(CANCEL_DECEL)
 
 
@@ -322,6 +346,14 @@ class ScriptApi(DevicesMixin, TrackingMixin):
             return self._blend("movel", target, is_pose, a, v, t, r)
         pose = target if is_pose else list(kin.fk_tcp(c.model, target, c._tcp))
         _check_vector(np.asarray(pose), "movel")
+        model, q0, tcp = c.model, c._target_q.copy(), c._tcp
+        planned = submit_plan(
+            c.planner,
+            lambda: plan_movel(model, q0, pose, a, v, t, tcp=tcp),
+            PlanRefusal.PROTECTIVE_STOP,
+        )
+        if planned is not None:
+            return self._start_planned(planned)
         try:
             motion = plan_movel(c.model, c._target_q, pose, a, v, t, tcp=c._tcp)
         except MotionError as exc:
@@ -338,6 +370,14 @@ class ScriptApi(DevicesMixin, TrackingMixin):
             return self._blend("movep", target, is_pose, a, v, 0.0, r)
         pose = target if is_pose else list(kin.fk_tcp(c.model, target, c._tcp))
         _check_vector(np.asarray(pose), "movep")
+        model, q0, tcp = c.model, c._target_q.copy(), c._tcp
+        planned = submit_plan(
+            c.planner,
+            lambda: plan_movep(model, q0, pose, a, v, tcp=tcp),
+            PlanRefusal.PROTECTIVE_STOP,
+        )
+        if planned is not None:
+            return self._start_planned(planned)
         try:
             motion = plan_movep(c.model, c._target_q, pose, a, v, tcp=c._tcp)
         except MotionError as exc:
@@ -345,6 +385,11 @@ class ScriptApi(DevicesMixin, TrackingMixin):
         except ValueError as exc:
             raise RobotApiError(str(exc)) from exc
         return c._start_motion(motion)
+
+    def _start_planned(self, planned: PlannedMotion) -> MotionHandle:
+        c = self._c
+        c._motion = planned  # the arm holds until the plan is ready (controller/planning.py)
+        return _PlannedHandle(c, planned)
 
     def _refuse_linear(self, reason: str) -> MotionHandle:
         # A tool-space move the arm cannot make (pose out of reach, a singularity or a joint
@@ -366,6 +411,14 @@ class ScriptApi(DevicesMixin, TrackingMixin):
         c = self._c
         _check_vector(np.asarray(pose_via), "movec")
         _check_vector(np.asarray(pose_to), "movec")
+        model, q0, tcp = c.model, c._target_q.copy(), c._tcp
+        planned = submit_plan(
+            c.planner,
+            lambda: plan_movec(model, q0, pose_via, pose_to, a, v, r, mode=int(mode), tcp=tcp),
+            PlanRefusal.RUNTIME_ERROR,
+        )
+        if planned is not None:
+            return self._start_planned(planned)
         try:
             motion = plan_movec(
                 c.model, c._target_q, pose_via, pose_to, a, v, r, mode=int(mode), tcp=c._tcp
