@@ -17,7 +17,7 @@ from rtde_emu.state import MessageKind, RuntimeState
 
 MOVEL = (
     "def m():\n  p0 = get_actual_tcp_pose()\n"
-    "  movel(pose_trans(p0, p[0.05, 0, 0.03, 0, 0, 0]), a=1.2, v=0.25)\n  textmsg(\"there\")\nend\n"
+    '  movel(pose_trans(p0, p[0.05, 0, 0.03, 0, 0, 0]), a=1.2, v=0.25)\n  textmsg("there")\nend\n'
 )
 MOVEC = (
     "def m():\n  p0 = get_actual_tcp_pose()\n"
