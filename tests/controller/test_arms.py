@@ -16,7 +16,8 @@ from rtde_emu.physics.mujoco_plant import DEFAULT_SCENE, MujocoPlant
 from rtde_emu.physics.robots import ARMS, RobotModel
 from rtde_emu.protocol import primary
 from rtde_emu.server.primary import robot_info
-from rtde_emu.state import RuntimeState, SafetyMode
+from rtde_emu.state import SafetyMode
+from tests.support.controller import program_time
 
 TICK = 0.002
 IDS = [a.key for a in ARMS]
@@ -33,17 +34,6 @@ UR_ROBOT_TYPE = {
 def ur_duration(d: float, a: float, v: float) -> float:
     """UR's trapezoid time for a leading-axis distance d."""
     return d / v + v / a if d > v * v / a else 2.0 * math.sqrt(d / a)
-
-
-def run_program(c: Controller, text: str, limit_s: float = 20.0) -> float:
-    assert c.load_script(text) is not None
-    c.tick()
-    ticks = 0
-    while c.snapshot().runtime_state is not RuntimeState.STOPPED:
-        c.tick()
-        ticks += 1
-        assert ticks * TICK < limit_s, "program did not finish in robot time"
-    return ticks * TICK
 
 
 @pytest.mark.parametrize("arm", ARMS, ids=IDS)
@@ -79,13 +69,13 @@ def test_a_pose_beyond_the_reach_is_refused_and_one_inside_is_reached(arm: Robot
     c = Controller(KinematicPlant(model=arm, table_z=None), model=arm)
     z = arm.dh_d[0] + 0.2 * arm.reach_m  # tool pointing down, a little above the shoulder
     inside = [0.0, -0.7 * arm.reach_m, z, 0.0, math.pi, 0.0]
-    run_program(c, f"movej(p{inside}, a=3, v=2)")
+    program_time(c, f"movej(p{inside}, a=3, v=2)")
     s = c.snapshot()
     assert s.safety_mode is SafetyMode.NORMAL
     assert s.actual_TCP_pose[:3] == pytest.approx(inside[:3], abs=1e-4)
 
     beyond = [0.0, -1.2 * arm.reach_m, z, 0.0, math.pi, 0.0]
-    run_program(c, f"movel(p{beyond}, a=1, v=0.5)")
+    program_time(c, f"movel(p{beyond}, a=1, v=0.5)")
     s = c.snapshot()
     assert s.safety_mode is SafetyMode.PROTECTIVE_STOP  # movel: as the controller, a stop
     assert s.actual_TCP_pose[:3] == pytest.approx(inside[:3], abs=1e-4)  # and it did not go
@@ -96,7 +86,7 @@ def test_movej_takes_urs_time_with_the_arms_joint_speed_limit(arm: RobotModel) -
     c = Controller(KinematicPlant(model=arm, table_z=None), model=arm)
     d, a, v = 3.0, 10.0, 3.0  # asks for more than the bigger arms' base joint gives
     goal = [HOME_Q[0] + d, *HOME_Q[1:]]
-    measured = run_program(c, f"movej({goal}, a={a}, v={v})")
+    measured = program_time(c, f"movej({goal}, a={a}, v={v})")
     expected = ur_duration(d, a, min(v, arm.qd_max[0]))
     assert measured == pytest.approx(expected, rel=0.02, abs=3 * TICK)
     assert max(abs(x) for x in c.snapshot().actual_qd) < 1e-9  # and it stopped there

@@ -10,6 +10,7 @@ from rtde_emu.physics.kinematic_plant import KinematicPlant
 from rtde_emu.physics.mujoco_plant import MujocoPlant
 from rtde_emu.physics.plant import Plant
 from rtde_emu.state import MessageKind, RuntimeState, SafetyMode, SafetyStatusBit
+from tests.support.controller import run_until
 
 # from home, the shoulder lift lowers the whole arm until the hand hits the table
 INTO_TABLE = "movej([0.0, -0.2, 1.5708, -1.5708, -1.5708, 0.0], a=1.4, v=1.0)\n"
@@ -23,14 +24,6 @@ def controller(request: pytest.FixtureRequest) -> Controller:
     return Controller(PLANTS[request.param]())
 
 
-def _run_until(c: Controller, cond: Callable[[], bool], seconds: float) -> bool:
-    for _ in range(round(seconds / 0.002)):
-        c.tick()
-        if cond():
-            return True
-    return False
-
-
 def test_moving_into_the_table_raises_a_protective_stop_and_unlock_clears_it(
     controller: Controller,
 ) -> None:
@@ -39,7 +32,7 @@ def test_moving_into_the_table_raises_a_protective_stop_and_unlock_clears_it(
     assert c.snapshot().safety_mode is SafetyMode.NORMAL
     seq = c.last_message_seq
     assert c.load_script(f"def go():\n  {INTO_TABLE}end\n") is not None
-    assert _run_until(c, lambda: c.snapshot().is_protective_stopped, 4.0)
+    run_until(c, lambda s: s.is_protective_stopped, 4.0)
     s = c.snapshot()
     assert s.safety_status_bits & SafetyStatusBit.PROTECTIVE_STOPPED
     assert not s.safety_status_bits & SafetyStatusBit.NORMAL_MODE
@@ -62,8 +55,8 @@ def test_moving_into_the_table_raises_a_protective_stop_and_unlock_clears_it(
     c.run_for(0.05)
     assert c.snapshot().safety_mode is SafetyMode.NORMAL  # the contact it rests on is tolerated
     c.load_script(f"def back():\n  {CLEAR}end\n")
-    assert _run_until(c, lambda: c.snapshot().runtime_state is RuntimeState.PLAYING, 0.1)
-    assert _run_until(c, lambda: c.snapshot().runtime_state is RuntimeState.STOPPED, 5.0)
+    run_until(c, lambda s: s.runtime_state is RuntimeState.PLAYING, 0.1)
+    run_until(c, lambda s: s.runtime_state is RuntimeState.STOPPED, 5.0)
     assert c.snapshot().safety_mode is SafetyMode.NORMAL
     assert c.snapshot().actual_q[1] == pytest.approx(-1.5708, abs=1e-3)
 
@@ -80,16 +73,16 @@ def test_holding_the_cube_is_not_a_collision() -> None:
         f"  movel({poses[1]}, a=0.5, v=0.1)\nend\n"
     )
     c.load_script(prog)
-    assert _run_until(c, lambda: c.snapshot().runtime_state is RuntimeState.PLAYING, 0.1)
-    assert _run_until(c, lambda: c.snapshot().runtime_state is RuntimeState.STOPPED, 8.0)
+    run_until(c, lambda s: s.runtime_state is RuntimeState.PLAYING, 0.1)
+    run_until(c, lambda s: s.runtime_state is RuntimeState.STOPPED, 8.0)
     assert c.snapshot().safety_mode is SafetyMode.NORMAL
     c.gripper_set([("FOR", 100), ("SPE", 128), ("POS", 255)])
-    assert _run_until(c, lambda: c.snapshot().gripper.obj == 2, 2.0)
+    run_until(c, lambda s: s.gripper.obj == 2, 2.0)
     lift = f"def lift():\n  set_tcp(p[0, 0, 0.15, 0, 0, 0])\n  movel({poses[0]}, a=0.5, v=0.1)\n"
     lift += "end\n"
     c.load_script(lift)
     c.run_for(0.1)
-    assert _run_until(c, lambda: c.snapshot().runtime_state is RuntimeState.STOPPED, 8.0)
+    run_until(c, lambda s: s.runtime_state is RuntimeState.STOPPED, 8.0)
     assert c.snapshot().safety_mode is SafetyMode.NORMAL
     assert c.snapshot().gripper.obj == 2
     assert c.plant.body_poses()["cube"][2] == pytest.approx(0.015 + 0.081, abs=0.003)

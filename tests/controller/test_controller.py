@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from rtde_emu.controller.controller import HOME_Q, Controller
-from rtde_emu.physics.kinematic_plant import KinematicPlant
 from rtde_emu.physics.kinematics import fk_tcp
 from rtde_emu.physics.robots import UR3E
 from rtde_emu.state import (
@@ -19,27 +18,17 @@ from rtde_emu.state import (
     SafetyMode,
     SafetyStatusBit,
 )
-
-
-def make(**kw: object) -> Controller:
-    return Controller(KinematicPlant(), **kw)  # type: ignore[arg-type]
-
-
-def run_until(c: Controller, cond, timeout_s: float = 30.0) -> float:  # type: ignore[no-untyped-def]
-    start = c.time_s
-    while not cond(c.snapshot()):
-        c.tick()
-        assert c.time_s - start < timeout_s, "condition not reached in robot time"
-    return c.time_s - start
+from tests.support.controller import kinematic, run_until
 
 
 def load(c: Controller, text: str) -> None:
+    """Load ``text`` and run one tick, whatever becomes of it (refused, a syntax error)."""
     assert c.load_script(text) is not None
     c.tick()
 
 
 def test_timestamps_sit_on_an_exact_2ms_grid() -> None:
-    c = make()
+    c = kinematic()
     stamps = [c.tick().timestamp for _ in range(2000)]
     diffs = np.diff(stamps)
     assert np.all(np.abs(diffs - 0.002) < 1e-12)
@@ -47,16 +36,16 @@ def test_timestamps_sit_on_an_exact_2ms_grid() -> None:
 
 
 def test_boots_ready_by_default_and_powered_off_on_cold_boot() -> None:
-    s = make().tick()
+    s = kinematic().tick()
     assert s.robot_mode is RobotMode.RUNNING and s.safety_mode is SafetyMode.NORMAL
     assert s.robot_status_bits & RobotStatusBit.POWER_ON
-    cold = make(cold_boot=True).tick()
+    cold = kinematic(cold_boot=True).tick()
     assert cold.robot_mode is RobotMode.POWER_OFF
     assert not cold.robot_status_bits & RobotStatusBit.POWER_ON
 
 
 def test_movej_program_runs_with_ur_trapezoid_timing_and_reports_program_state() -> None:
-    c = make()
+    c = kinematic()
     goal = [0.5, -1.2, 1.0, -1.4, -1.5, 0.3]
     load(c, f"def move_j():\n    movej({goal}, a=1.4, v=1.05, r=0)\nend\n")
     s = c.snapshot()
@@ -72,7 +61,7 @@ def test_movej_program_runs_with_ur_trapezoid_timing_and_reports_program_state()
 
 
 def test_movel_ends_at_the_pose_and_get_inverse_kin_matches_fk() -> None:
-    c = make()
+    c = kinematic()
     start = fk_tcp(UR3E, HOME_Q)
     goal = [start[0] + 0.05, start[1] - 0.03, start[2] - 0.05, *start[3:]]
     load(c, f"movel(p{goal}, a=1.2, v=0.25)")
@@ -93,7 +82,7 @@ def test_movel_ends_at_the_pose_and_get_inverse_kin_matches_fk() -> None:
 
 
 def test_register_writes_show_in_the_same_tick_snapshot() -> None:
-    c = make()
+    c = kinematic()
     load(
         c,
         "def r():\n  write_output_boolean_register(0, True)\n  write_output_integer_register(1, 42)\n  sync()\nend\n",
@@ -104,7 +93,7 @@ def test_register_writes_show_in_the_same_tick_snapshot() -> None:
 
 
 def test_new_program_replaces_the_running_one_and_its_motion_stops() -> None:
-    c = make()
+    c = kinematic()
     load(c, "def far():\n  movej([3.0, -1.57, 1.57, -1.57, -1.57, 0], a=1.4, v=1.05)\nend\n")
     c.run_for(0.5)
     assert c.snapshot().program_name == "far"
@@ -115,7 +104,7 @@ def test_new_program_replaces_the_running_one_and_its_motion_stops() -> None:
 
 
 def test_stopj_decelerates_the_arm_to_rest() -> None:
-    c = make()
+    c = kinematic()
     load(c, "def far():\n  movej([3.0, -1.57, 1.57, -1.57, -1.57, 0], a=1.4, v=1.05)\nend\n")
     c.run_for(1.0)
     assert abs(c.snapshot().target_qd[0]) > 0.9
@@ -125,7 +114,7 @@ def test_stopj_decelerates_the_arm_to_rest() -> None:
 
 
 def test_movej_to_an_unreachable_pose_is_a_runtime_error_and_the_robot_does_not_move() -> None:
-    c = make()
+    c = kinematic()
     before = c.snapshot().actual_q
     seq = c.last_message_seq
     load(c, "def bad():\n  movej(p[2.0, 0, 0, 0, 3.14, 0], a=1.2, v=0.25)\nend\n")
@@ -140,7 +129,7 @@ def test_movej_to_an_unreachable_pose_is_a_runtime_error_and_the_robot_does_not_
 def test_movel_to_an_unreachable_pose_is_a_protective_stop_with_a_warning_code() -> None:
     # URSim: movel(p[10,0,0,0,0,0]) "will trigger a warning and protective stop" (UR's client
     # library tests); the program ends and nothing after the move runs
-    c = make()
+    c = kinematic()
     before = c.snapshot().actual_q
     seq = c.last_message_seq
     load(c, 'def bad():\n  movel(p[2.0, 0, 0, 0, 3.14, 0], a=1.2, v=0.25)\n  textmsg("no")\nend\n')
@@ -155,7 +144,7 @@ def test_movel_to_an_unreachable_pose_is_a_protective_stop_with_a_warning_code()
 
 
 def test_syntax_error_is_reported_with_line_and_column_and_nothing_runs() -> None:
-    c = make()
+    c = kinematic()
     seq = c.last_message_seq
     load(c, "def broken():\n  x = = 1\nend\n")
     msgs = [m for m in c.drain_messages(seq) if m.kind is MessageKind.RUNTIME_EXCEPTION]
@@ -164,7 +153,7 @@ def test_syntax_error_is_reported_with_line_and_column_and_nothing_runs() -> Non
 
 
 def test_textmsg_is_published() -> None:
-    c = make()
+    c = kinematic()
     seq = c.last_message_seq
     load(c, 'textmsg("hello ", 42)')
     c.run_for(0.01)
@@ -173,13 +162,13 @@ def test_textmsg_is_published() -> None:
 
 
 def test_programs_do_not_start_while_powered_off() -> None:
-    c = make(cold_boot=True)
+    c = kinematic(cold_boot=True)
     load(c, "def m():\n  movej([0.5, -1.57, 1.57, -1.57, -1.57, 0])\nend\n")
     assert c.snapshot().runtime_state is RuntimeState.STOPPED
 
 
 def test_power_on_and_brake_release_reach_running() -> None:
-    c = make(cold_boot=True)
+    c = kinematic(cold_boot=True)
     c.power_on()
     c.brake_release()
     t = run_until(c, lambda s: s.robot_mode is RobotMode.RUNNING, timeout_s=5.0)
@@ -187,7 +176,7 @@ def test_power_on_and_brake_release_reach_running() -> None:
 
 
 def test_protective_stop_halts_program_and_unlock_waits_five_seconds() -> None:
-    c = make()
+    c = kinematic()
     load(c, "def far():\n  movej([3.0, -1.57, 1.57, -1.57, -1.57, 0], a=1.4, v=1.05)\nend\n")
     c.run_for(0.5)
     c.protective_stop("test stop")
@@ -207,7 +196,7 @@ def test_protective_stop_halts_program_and_unlock_waits_five_seconds() -> None:
 
 
 def test_rtde_inputs_reach_script_registers_in_the_next_tick() -> None:
-    c = make()
+    c = kinematic()
     c.apply_rtde_inputs({"input_int_register_0": 7, "input_double_register_2": 1.5})
     c.tick()
     s = c.snapshot()
@@ -216,7 +205,7 @@ def test_rtde_inputs_reach_script_registers_in_the_next_tick() -> None:
 
 def test_speed_slider_scales_motion_time() -> None:
     def duration(frac: float) -> float:
-        c = make()
+        c = kinematic()
         c.apply_rtde_inputs({"speed_slider_mask": 1, "speed_slider_fraction": frac})
         load(c, "movej([1.0, -1.57, 1.57, -1.57, -1.57, 0], a=1.4, v=1.05)")
         return run_until(c, lambda s: s.runtime_state is RuntimeState.STOPPED)
@@ -225,7 +214,7 @@ def test_speed_slider_scales_motion_time() -> None:
 
 
 def test_gripper_set_is_applied_before_the_future_resolves() -> None:
-    c = make()
+    c = kinematic()
     fut = c.gripper_set([("ACT", 1)])
     c.tick()
     fut.result()
@@ -234,7 +223,7 @@ def test_gripper_set_is_applied_before_the_future_resolves() -> None:
 
 
 def test_a_script_sent_while_the_brakes_release_starts_once_the_arm_is_running() -> None:
-    c = make(cold_boot=True)
+    c = kinematic(cold_boot=True)
     c.brake_release()  # from POWER_OFF: powers on, then releases the brakes
     c.tick()
     assert c.snapshot().robot_mode is RobotMode.POWER_ON
@@ -249,7 +238,7 @@ def test_a_script_sent_while_the_brakes_release_starts_once_the_arm_is_running()
 
 
 def test_a_script_sent_to_a_powered_off_arm_is_refused() -> None:
-    c = make(cold_boot=True)
+    c = kinematic(cold_boot=True)
     seq = c.last_message_seq
     load(c, 'textmsg("ran")\n')
     c.run_for(0.1)
@@ -259,7 +248,7 @@ def test_a_script_sent_to_a_powered_off_arm_is_refused() -> None:
 
 
 def test_the_primary_interfaces_unlock_needs_no_five_second_wait() -> None:
-    c = make()
+    c = kinematic()
     c.protective_stop("test stop")
     c.run_for(0.1)
     early = c.unlock_protective_stop()  # the dashboard's rule

@@ -9,7 +9,8 @@ import pytest
 
 from rtde_emu.controller.controller import HOME_Q, Controller
 from rtde_emu.physics.kinematic_plant import KinematicPlant
-from rtde_emu.state import MessageKind, RuntimeState
+from rtde_emu.state import RuntimeState
+from tests.support.controller import errors
 
 
 def _run(c: Controller, text: str, seconds: float) -> None:
@@ -17,19 +18,15 @@ def _run(c: Controller, text: str, seconds: float) -> None:
     c.run_for(seconds)
 
 
-def _errors(c: Controller) -> list[str]:
-    return [m.text for m in c.drain_messages(0) if m.kind is MessageKind.RUNTIME_EXCEPTION]
-
-
 def test_optimovej_scales_fractions_of_the_arm_maximum_and_reaches_the_target() -> None:
     c = Controller(KinematicPlant())
     goal = [HOME_Q[0] + 0.5, *HOME_Q[1:]]
     _run(c, f"def o():\n  optimovej({goal}, a=0.5, v=0.5)\nend\n", 2.0)
-    assert _errors(c) == []
+    assert errors(c) == []
     assert c.snapshot().actual_q[0] == pytest.approx(goal[0], abs=1e-6)
     bad = Controller(KinematicPlant())
     _run(bad, f"def o():\n  optimovej({goal}, a=1.5, v=0.5)\nend\n", 0.1)
-    assert any("fraction" in e for e in _errors(bad))
+    assert any("fraction" in e for e in errors(bad))
 
 
 def test_set_tool_voltage_is_reported_and_direct_torque_holds_the_arm() -> None:
@@ -40,7 +37,7 @@ def test_set_tool_voltage_is_reported_and_direct_torque_holds_the_arm() -> None:
         "  set_target_payload(0.5, [0, 0, 0.05], [0, 0, 0, 0, 0, 0], 0.2)\nend\n",
         0.2,
     )
-    assert _errors(c) == []
+    assert errors(c) == []
     s = c.snapshot()
     assert s.tool_output_voltage == 12
     assert s.actual_q == pytest.approx(HOME_Q, abs=1e-9)
@@ -50,7 +47,7 @@ def test_set_tool_voltage_is_reported_and_direct_torque_holds_the_arm() -> None:
 def test_join_of_a_thread_variable_never_started_returns_at_once() -> None:
     c = Controller(KinematicPlant())
     _run(c, "def j():\n  t = 0\n  join t\n  write_output_integer_register(0, 7)\nend\n", 0.05)
-    assert _errors(c) == []
+    assert errors(c) == []
     assert c.snapshot().output_int_registers[0] == 7
 
 

@@ -12,6 +12,7 @@ from rtde_emu.physics.kinematic_plant import KinematicPlant
 from rtde_emu.physics.kinematics import fk_tcp
 from rtde_emu.physics.robots import UR3E
 from rtde_emu.state import RuntimeState, SafetyMode
+from tests.support.controller import program_time
 
 TICK = 0.002
 
@@ -21,19 +22,6 @@ def ur_duration(d: float, a: float, v: float, t: float) -> float:
     if t > 0.0:
         return t
     return d / v + v / a if d > v * v / a else 2.0 * math.sqrt(d / a)
-
-
-def run_program(c: Controller, text: str, limit_s: float = 20.0) -> float:
-    """Robot time from the tick the program starts to the tick it is STOPPED."""
-    assert c.load_script(text) is not None
-    c.tick()
-    assert c.snapshot().runtime_state is RuntimeState.PLAYING
-    ticks = 0
-    while c.snapshot().runtime_state is not RuntimeState.STOPPED:
-        c.tick()
-        ticks += 1
-        assert ticks * TICK < limit_s, "program did not finish in robot time"
-    return ticks * TICK
 
 
 JOINT_CASES = [
@@ -52,7 +40,7 @@ JOINT_CASES = [
 def test_movej_takes_urs_time(dq: tuple[float, ...], a: float, v: float, t: float) -> None:
     c = Controller(KinematicPlant())
     goal = [h + d for h, d in zip(HOME_Q, dq, strict=True)]
-    measured = run_program(c, f"movej({goal}, a={a}, v={v}, t={t})")
+    measured = program_time(c, f"movej({goal}, a={a}, v={v}, t={t})")
     expected = ur_duration(max(abs(x) for x in dq), a, v, t)
     # the program's start and end each cost a tick or two around the motion itself
     assert measured == pytest.approx(expected, rel=0.02, abs=3 * TICK)
@@ -75,7 +63,7 @@ def test_movel_takes_urs_time(dp: tuple[float, float, float], a: float, v: float
     c = Controller(KinematicPlant())
     start = fk_tcp(UR3E, HOME_Q)
     goal = [start[0] + dp[0], start[1] + dp[1], start[2] + dp[2], *start[3:]]
-    measured = run_program(c, f"movel(p{goal}, a={a}, v={v}, t={t})")
+    measured = program_time(c, f"movel(p{goal}, a={a}, v={v}, t={t})")
     expected = ur_duration(math.dist(dp, (0, 0, 0)), a, v, t)
     assert measured == pytest.approx(expected, rel=0.02, abs=3 * TICK)
     assert np.allclose(c.snapshot().actual_TCP_pose[:3], goal[:3], atol=1e-6)
@@ -85,7 +73,7 @@ def test_speed_slider_stretches_the_controller_move() -> None:
     c = Controller(KinematicPlant())
     c.apply_rtde_inputs({"speed_slider_mask": 1, "speed_slider_fraction": 0.5})
     goal = [h + d for h, d in zip(HOME_Q, (0.3, 0, 0, 0, 0, 0), strict=True)]
-    measured = run_program(c, f"movej({goal}, a=5.0, v=1.0)")
+    measured = program_time(c, f"movej({goal}, a=5.0, v=1.0)")
     assert measured == pytest.approx(2 * ur_duration(0.3, 5.0, 1.0, 0.0), rel=0.02)
 
 

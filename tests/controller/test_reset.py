@@ -7,8 +7,6 @@ Ticks are stepped by hand: no test sleeps or measures time.
 
 from __future__ import annotations
 
-from concurrent.futures import Future
-
 import numpy as np
 import pytest
 
@@ -18,6 +16,7 @@ from rtde_emu.controller.start_state import parse_installation, resolve_start
 from rtde_emu.physics.kinematic_plant import KinematicPlant
 from rtde_emu.physics.robots import UR3E
 from rtde_emu.state import MessageKind, RobotMode, RuntimeState, SafetyMode
+from tests.support.controller import do, kinematic
 
 MOVE = "def far():\n  movej([1.0, -1.2, 1.0, -1.4, -1.5, 0.3], a=1.0, v=1.0)\nend\n"
 SETTINGS = (
@@ -37,15 +36,6 @@ SETTINGS = (
     "  sleep(10)\n"
     "end\n"
 )
-
-
-def make(**kw: object) -> Controller:
-    return Controller(KinematicPlant(), **kw)  # type: ignore[arg-type]
-
-
-def do(c: Controller, fut: Future[object]) -> object:
-    c.tick()
-    return fut.result(timeout=0)
 
 
 def reset(c: Controller) -> None:
@@ -82,7 +72,7 @@ def assert_as_booted(c: Controller, booted: dict[str, object]) -> None:
 
 
 def test_a_moving_program_stops_and_the_arm_is_home_again_on_the_next_tick() -> None:
-    c = make()
+    c = kinematic()
     c.tick()
     booted = visible(c)
     c.load_script(MOVE)
@@ -101,7 +91,7 @@ def test_a_moving_program_stops_and_the_arm_is_home_again_on_the_next_tick() -> 
 
 
 def test_the_clock_goes_on() -> None:
-    c = make()
+    c = kinematic()
     c.run_for(1.0)
     before = c.snapshot()
     reset(c)
@@ -111,7 +101,7 @@ def test_the_clock_goes_on() -> None:
 
 
 def test_registers_io_and_script_settings_back_to_boot() -> None:
-    c = make()
+    c = kinematic()
     c.tick()
     booted = visible(c)
     c.apply_rtde_inputs({
@@ -138,7 +128,7 @@ def test_registers_io_and_script_settings_back_to_boot() -> None:
 
 
 def test_safety_and_robot_modes_as_at_boot() -> None:
-    c = make()
+    c = kinematic()
     do(c, c.protective_stop("test"))  # type: ignore[arg-type]
     assert c.snapshot().safety_mode is SafetyMode.PROTECTIVE_STOP
     reset(c)
@@ -155,7 +145,7 @@ def test_safety_and_robot_modes_as_at_boot() -> None:
 
 
 def test_a_cold_booted_robot_is_powered_off_again() -> None:
-    c = make(cold_boot=True)
+    c = kinematic(cold_boot=True)
     c.tick()
     booted = visible(c)
     do(c, c.brake_release())  # type: ignore[arg-type]
@@ -169,7 +159,7 @@ def test_a_cold_booted_robot_is_powered_off_again() -> None:
 
 
 def test_a_reset_while_the_brakes_release_forgets_the_waiting_program() -> None:
-    c = make(cold_boot=True)
+    c = kinematic(cold_boot=True)
     do(c, c.brake_release())  # type: ignore[arg-type]
     c.load_script(MOVE)
     c.tick()
@@ -181,7 +171,7 @@ def test_a_reset_while_the_brakes_release_forgets_the_waiting_program() -> None:
 
 
 def test_local_control_and_a_paused_program_as_at_boot() -> None:
-    c = make(remote_control=False)
+    c = kinematic(remote_control=False)
     c.policy.remote_control = True
     c.load_script(MOVE)
     c.run_for(0.2)
@@ -195,7 +185,7 @@ def test_local_control_and_a_paused_program_as_at_boot() -> None:
 
 @pytest.mark.parametrize("activated", [False, True])
 def test_the_gripper_as_at_boot(activated: bool) -> None:
-    c = make(gripper_activated=activated)
+    c = kinematic(gripper_activated=activated)
     c.tick()
     c.tick()
     booted = c.snapshot().gripper
@@ -216,7 +206,7 @@ def test_the_gripper_as_at_boot(activated: bool) -> None:
 
 def test_a_loaded_program_is_unloaded(tmp_path) -> None:  # type: ignore[no-untyped-def]
     (tmp_path / "p.script").write_text(MOVE)
-    c = make(programs_dir=tmp_path)
+    c = kinematic(programs_dir=tmp_path)
     fut = c.load_program("p.script")
     c.tick()
     fut.result(timeout=0)

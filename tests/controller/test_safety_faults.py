@@ -6,11 +6,8 @@ robot_mode, runtime state) and the safety-mode robot messages that go out on 300
 
 from __future__ import annotations
 
-from concurrent.futures import Future
-
 from rtde_emu.controller.controller import Controller
 from rtde_emu.controller.modes import PROTECTIVE_UNLOCK_DELAY_S
-from rtde_emu.physics.kinematic_plant import KinematicPlant
 from rtde_emu.state import (
     MessageKind,
     RobotMode,
@@ -18,6 +15,7 @@ from rtde_emu.state import (
     SafetyMode,
     SafetyStatusBit,
 )
+from tests.support.controller import do, kinematic
 
 LONG_MOVE = (
     "def far():\n"
@@ -25,15 +23,6 @@ LONG_MOVE = (
     '  textmsg("arrived")\n'
     "end\n"
 )
-
-
-def make() -> Controller:
-    return Controller(KinematicPlant())  # type: ignore[arg-type]
-
-
-def do(c: Controller, fut: Future[object]) -> object:
-    c.tick()
-    return fut.result(timeout=0)
 
 
 def safety_messages(c: Controller) -> list[tuple[str, int]]:
@@ -48,7 +37,7 @@ def start_long_move(c: Controller) -> None:
 
 
 def test_injected_protective_stop_halts_the_program_and_unlocks_after_five_seconds() -> None:
-    c = make()
+    c = kinematic()
     start_long_move(c)
     do(c, c.protective_stop("Protective stop (fault injection)"))  # type: ignore[arg-type]
     s = c.run_for(0.5)
@@ -65,7 +54,7 @@ def test_injected_protective_stop_halts_the_program_and_unlocks_after_five_secon
 
 
 def test_safeguard_stop_pauses_the_program_which_resumes_with_play_after_reset() -> None:
-    c = make()
+    c = kinematic()
     start_long_move(c)
     assert do(c, c.safeguard_stop()) is True  # type: ignore[arg-type]
     s = c.run_for(0.6)
@@ -89,7 +78,7 @@ def test_safeguard_stop_pauses_the_program_which_resumes_with_play_after_reset()
 
 
 def test_emergency_stop_powers_off_and_power_on_is_refused_until_released() -> None:
-    c = make()
+    c = kinematic()
     start_long_move(c)
     assert do(c, c.emergency_stop()) is True  # type: ignore[arg-type]
     s = c.run_for(0.1)
@@ -111,7 +100,7 @@ def test_emergency_stop_powers_off_and_power_on_is_refused_until_released() -> N
 
 
 def test_releases_without_a_stop_are_refused_and_change_nothing() -> None:
-    c = make()
+    c = kinematic()
     assert do(c, c.safeguard_reset()) is False  # type: ignore[arg-type]
     assert do(c, c.emergency_release()) is False  # type: ignore[arg-type]
     do(c, c.protective_stop("x"))  # type: ignore[arg-type]

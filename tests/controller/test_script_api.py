@@ -9,22 +9,11 @@ from rtde_emu.controller.controller import Controller
 from rtde_emu.physics import kinematics as kin
 from rtde_emu.physics.kinematic_plant import KinematicPlant
 from rtde_emu.state import MessageKind, RuntimeState, SafetyMode
-
-
-def _start(text: str, c: Controller | None = None) -> Controller:
-    c = c or Controller(KinematicPlant())
-    loaded = c.load_script(text)
-    c.tick()
-    assert loaded.result(timeout=0) is None
-    return c
-
-
-def _errors(c: Controller) -> list[str]:
-    return [m.text for m in c.drain_messages(0) if m.kind is MessageKind.RUNTIME_EXCEPTION]
+from tests.support.controller import errors, kinematic, start
 
 
 def test_speedj_ramps_holds_and_stops_when_not_renewed() -> None:
-    c = _start("def p():\n  speedj([0.5, 0, 0, 0, 0, -0.5], a=1.0, t=1.0)\nend\n")
+    c = start(kinematic(), "def p():\n  speedj([0.5, 0, 0, 0, 0, -0.5], a=1.0, t=1.0)\nend\n")
     c.run_for(0.2)
     assert c.snapshot().target_qd[0] == pytest.approx(0.2, abs=0.01)  # ramping at 1 rad/s^2
     c.run_for(0.6)
@@ -38,21 +27,24 @@ def test_speedj_ramps_holds_and_stops_when_not_renewed() -> None:
 
 
 def test_speedl_moves_the_tool_in_a_straight_line() -> None:
-    c = _start("def p():\n  speedl([0, 0, 0.05, 0, 0, 0], a=0.5, t=0.6)\n  stopl(0.5)\nend\n")
-    start = c.snapshot().actual_TCP_pose
+    c = start(
+        kinematic(), "def p():\n  speedl([0, 0, 0.05, 0, 0, 0], a=0.5, t=0.6)\n  stopl(0.5)\nend\n"
+    )
+    begin = c.snapshot().actual_TCP_pose
     c.run_for(1.0)
     end = c.snapshot().actual_TCP_pose
-    assert end[2] - start[2] == pytest.approx(0.0275, abs=0.003)  # 0.05 m/s, ramps of 0.1 s
-    assert abs(end[0] - start[0]) < 1e-4 and abs(end[1] - start[1]) < 1e-4
-    assert _errors(c) == []
+    assert end[2] - begin[2] == pytest.approx(0.0275, abs=0.003)  # 0.05 m/s, ramps of 0.1 s
+    assert abs(end[0] - begin[0]) < 1e-4 and abs(end[1] - begin[1]) < 1e-4
+    assert errors(c) == []
 
 
 def test_servoj_stream_is_followed_and_settles_on_the_last_target() -> None:
-    c = _start(
+    c = start(
+        kinematic(),
         "def p():\n  q = get_actual_joint_positions()\n  i = 0\n"
         "  while i < 250:\n    q[0] = q[0] + 0.002\n"
         "    servoj(q, t=0.002, lookahead_time=0.05, gain=600)\n    i = i + 1\n  end\n"
-        "  write_output_float_register(0, q[0])\nend\n"
+        "  write_output_float_register(0, q[0])\nend\n",
     )
     c.run_for(0.3)
     streamed = 0.002 * 150
@@ -65,10 +57,11 @@ def test_servoj_stream_is_followed_and_settles_on_the_last_target() -> None:
 
 
 def test_kill_stops_the_motion_the_thread_owned() -> None:
-    c = _start(
+    c = start(
+        kinematic(),
         "def p():\n  thread mover():\n"
         "    movej([2.0, -1.5708, 1.5708, -1.5708, -1.5708, 0], a=1, v=1)\n  end\n"
-        "  h = run mover()\n  sleep(0.5)\n  kill h\n  sleep(1.0)\nend\n"
+        "  h = run mover()\n  sleep(0.5)\n  kill h\n  sleep(1.0)\nend\n",
     )
     c.run_for(1.2)
     snap = c.snapshot()
@@ -78,18 +71,19 @@ def test_kill_stops_the_motion_the_thread_owned() -> None:
 
 
 def test_runaway_thread_stops_the_program_with_a_protective_stop() -> None:
-    c = _start("def p():\n  while True:\n    x = 1\n  end\nend\n")
+    c = start(kinematic(), "def p():\n  while True:\n    x = 1\n  end\nend\n")
     c.run_for(0.5)  # 100,000 instructions without waiting: 200 slices
     snap = c.snapshot()
     assert snap.runtime_state is RuntimeState.STOPPED
     assert snap.safety_mode is SafetyMode.PROTECTIVE_STOP
-    assert any(e == "Runtime too much behind" for e in _errors(c))
+    assert any(e == "Runtime too much behind" for e in errors(c))
 
 
 def test_rtde_watchdog_stops_the_program_when_inputs_stop() -> None:
-    c = _start(
+    c = start(
+        kinematic(),
         'def p():\n  rtde_set_watchdog("input_int_register_0", 50, "stop")\n'
-        "  while True:\n    sync()\n  end\nend\n"
+        "  while True:\n    sync()\n  end\nend\n",
     )
     for _ in range(100):  # 0.2 s of inputs at 500 Hz keep it alive
         c.apply_rtde_inputs({"input_int_register_0": 0})
@@ -97,17 +91,18 @@ def test_rtde_watchdog_stops_the_program_when_inputs_stop() -> None:
     assert c.snapshot().runtime_state is RuntimeState.PLAYING
     c.run_for(0.05)  # 50 Hz allows 20 ms without an update
     assert c.snapshot().runtime_state is RuntimeState.STOPPED
-    assert any("watchdog" in e for e in _errors(c))
+    assert any("watchdog" in e for e in errors(c))
 
 
 def test_joint_history_payload_and_io() -> None:
-    c = _start(
+    c = start(
+        kinematic(),
         "def p():\n  movej([0.2, -1.5708, 1.5708, -1.5708, -1.5708, 0])\n"
         "  old = get_actual_joint_positions_history(100)\n"
         "  write_output_float_register(0, old[0])\n"
         "  set_target_payload(1.2, [0, 0, 0.04], [0.01, 0.01, 0.01, 0, 0, 0])\n"
         "  write_output_float_register(1, get_target_payload())\n"
-        "  set_standard_digital_out(1, True)\n  set_tool_digital_out(1, True)\nend\n"
+        "  set_standard_digital_out(1, True)\n  set_tool_digital_out(1, True)\nend\n",
     )
     c.run_for(2.0)
     snap = c.snapshot()
@@ -120,7 +115,8 @@ def test_joint_history_payload_and_io() -> None:
 def test_dynamics_come_from_the_mujoco_model() -> None:
     from rtde_emu.physics.mujoco_plant import MujocoPlant
 
-    c = _start(
+    c = start(
+        Controller(MujocoPlant()),
         "def p():\n  speedj([0.8, 0.5, 0, 0, 0, 0], a=4, t=0.5)\n"
         "  m = get_mass_matrix()\n  cc = get_coriolis_and_centrifugal_torques()\n"
         "  j = get_jacobian()\n  i = 0\n  while i < 6:\n"
@@ -128,11 +124,10 @@ def test_dynamics_come_from_the_mujoco_model() -> None:
         "    write_output_float_register(6 + i, cc[i])\n"
         "    write_output_float_register(12 + i, j[2, i])\n    i = i + 1\n  end\n"
         "  write_output_float_register(18, m[0, 1] - m[1, 0])\nend\n",
-        Controller(MujocoPlant()),
     )
     c.run_for(0.6)
     regs = c.snapshot().output_double_registers
-    assert _errors(c) == []
+    assert errors(c) == []
     assert all(0.0 < regs[i] < 5.0 for i in range(6))  # kg m^2 on each joint
     assert regs[0] > regs[5]
     assert regs[18] == pytest.approx(0.0, abs=1e-12)  # symmetric

@@ -10,19 +10,8 @@ from rtde_emu.controller.controller import Controller
 from rtde_emu.physics.kinematic_plant import KinematicPlant
 from rtde_emu.protocol.primary import PackageType, RobotInfo, state_packages
 from rtde_emu.protocol.rtde_fields import OUTPUT_FIELDS
-from rtde_emu.state import MessageKind, RobotState, RuntimeState
-
-
-def _run(c: Controller, text: str, ticks: int = 2000) -> list[str]:
-    fut = c.load_script(text)
-    c.tick()
-    assert fut.result(timeout=0) is None
-    for _ in range(ticks):
-        if c.snapshot().runtime_state is RuntimeState.STOPPED:
-            break
-        c.tick()
-    c.tick()
-    return [m.text for m in c.drain_messages(0) if m.kind is MessageKind.RUNTIME_EXCEPTION]
+from rtde_emu.state import RobotState
+from tests.support.controller import run_to_end
 
 
 def _rtde(s: RobotState, name: str) -> object:
@@ -38,7 +27,7 @@ def c() -> Controller:
 
 def test_tool_modes_and_domains_reach_rtde_and_primary(c: Controller) -> None:
     assert (
-        _run(
+        run_to_end(
             c,
             """
         set_tool_output_mode(1)
@@ -65,7 +54,7 @@ def test_tool_modes_and_domains_reach_rtde_and_primary(c: Controller) -> None:
 
 def test_gravity_base_acceleration_payload_reach_rtde(c: Controller) -> None:
     assert (
-        _run(
+        run_to_end(
             c,
             """
         set_gravity([0, 4.91, 8.504])
@@ -89,7 +78,7 @@ def test_gravity_base_acceleration_payload_reach_rtde(c: Controller) -> None:
 
 def test_deprecated_io_names_map_onto_their_replacements(c: Controller) -> None:
     assert (
-        _run(
+        run_to_end(
             c,
             """
         set_digital_out(2, True)
@@ -112,9 +101,9 @@ def test_deprecated_io_names_map_onto_their_replacements(c: Controller) -> None:
 
 
 def test_flags_keep_their_value_between_programs(c: Controller) -> None:
-    assert _run(c, "set_flag(31, True)\nset_flag(2, True)\nset_flag(2, False)\n") == []
+    assert run_to_end(c, "set_flag(31, True)\nset_flag(2, True)\nset_flag(2, False)\n") == []
     assert (
-        _run(
+        run_to_end(
             c,
             """
         write_output_boolean_register(0, get_flag(31))
@@ -124,12 +113,12 @@ def test_flags_keep_their_value_between_programs(c: Controller) -> None:
         == []
     )
     assert c.snapshot().output_bit_registers & 0b11 == 0b01
-    assert _run(c, "set_flag(32, True)\n") == ["flag 32 out of range 0..31"]
+    assert run_to_end(c, "set_flag(32, True)\n") == ["flag 32 out of range 0..31"]
 
 
 def test_runstate_outputs_follow_the_program_state(c: Controller) -> None:
     assert (
-        _run(
+        run_to_end(
             c,
             """
         set_runstate_standard_digital_output_to_value(0, 3)
@@ -156,7 +145,7 @@ def test_runstate_outputs_follow_the_program_state(c: Controller) -> None:
 
 def test_ports_rtde_values_time_and_readings(c: Controller) -> None:
     assert (
-        _run(
+        run_to_end(
             c,
             """
         write_port_register(130, 65535)
@@ -196,7 +185,7 @@ def test_stored_settings_read_back_and_option_strings_are_case_insensitive(
     c: Controller,
 ) -> None:
     assert (
-        _run(
+        run_to_end(
             c,
             """
         force_mode_set_damping(0.2)
@@ -223,23 +212,23 @@ def test_stored_settings_read_back_and_option_strings_are_case_insensitive(
     assert api.settings["baselight"] == ("solid", 255, 0, 10)
     assert api.settings["high_holding_torque"] is False
     assert api.input_actions == {("standard", 3): "freedrive"}
-    errors = _run(c, 'rtde_set_watchdog("input_int_register_0", 1, "halt")\n')
+    errors = run_to_end(c, 'rtde_set_watchdog("input_int_register_0", 1, "halt")\n')
     assert errors == ["rtde_set_watchdog: action must be one of ignore, pause, stop, got 'halt'"]
 
 
 def test_set_pos_places_the_arm_and_powerdown_powers_off(c: Controller) -> None:
     q = [0.1, -1.2, 1.3, -1.4, -1.5, 0.6]
-    assert _run(c, f"set_pos({q})\n") == []
+    assert run_to_end(c, f"set_pos({q})\n") == []
     assert c.snapshot().actual_q == pytest.approx(q)
     assert c.snapshot().target_q == pytest.approx(q)
-    _run(c, "powerdown()\nsleep(1)\n")
+    run_to_end(c, "powerdown()\nsleep(1)\n")
     c.tick()
     assert not c.snapshot().is_power_on
     assert math.isfinite(c.snapshot().actual_q[0])
 
 
 def test_an_input_with_the_freedrive_action_holds_freedrive_while_high(c: Controller) -> None:
-    assert _run(c, 'set_configurable_digital_input_action(2, "freedrive")\n') == []
+    assert run_to_end(c, 'set_configurable_digital_input_action(2, "freedrive")\n') == []
     assert c._api.freedrive is None
     c._regs.digital_in = 1 << 10  # configurable input 2 wired high
     c.tick()
@@ -247,7 +236,7 @@ def test_an_input_with_the_freedrive_action_holds_freedrive_while_high(c: Contro
     c._regs.digital_in = 0
     c.tick()
     assert c._api.freedrive is None
-    assert _run(c, "set_input_actions_to_default()\n") == []
+    assert run_to_end(c, "set_input_actions_to_default()\n") == []
     c._regs.digital_in = 1 << 10
     c.tick()
     assert c._api.freedrive is None

@@ -21,7 +21,8 @@ from rtde_emu.script.builtins import (
     parse_var,
 )
 from rtde_emu.script.builtins.interfaces_sockets import SOCKET_OPEN_MIN_S
-from rtde_emu.state import MessageKind, RuntimeState
+from rtde_emu.state import RuntimeState
+from tests.support.controller import errors, kinematic, messages, start
 
 
 @pytest.fixture
@@ -44,20 +45,9 @@ def _stop_programs() -> Iterator[None]:
 
 
 def _start(text: str) -> Controller:
-    c = Controller(KinematicPlant())
-    _running.append(c)
-    loaded = c.load_script(text)
-    c.tick()
-    assert loaded.result(timeout=0) is None
-    return c
-
-
-def _texts(c: Controller) -> list[str]:
-    return [m.text for m in c.drain_messages(0) if m.kind is MessageKind.TEXT]
-
-
-def _errors(c: Controller) -> list[str]:
-    return [m.text for m in c.drain_messages(0) if m.kind is MessageKind.RUNTIME_EXCEPTION]
+    c = kinematic()
+    _running.append(c)  # stopped after the test, even if it does not start
+    return start(c, text)
 
 
 def _accept(c: Controller, srv: socket.socket) -> socket.socket:
@@ -91,7 +81,7 @@ def test_sends_reach_the_server_byte_for_byte(server: socket.socket) -> None:
     c.run_for(0.02)
     expected = b"abcline\n\xc8\xff\xff\xff\xfeSET POS 100\n"
     assert _recv_exactly(conn, len(expected)) == expected
-    assert _texts(c) == ["True"]
+    assert messages(c) == ["True"]
     conn.close()
 
 
@@ -114,7 +104,7 @@ def test_reads_parse_what_the_server_sends(server: socket.socket) -> None:
         c.run_for(0.01)
     conn.sendall(b"hello\r\nxx<abc>tail")
     c.run_for(0.05)
-    assert _texts(c) == ["[3, 1.5, -2.0, 30.0]", "[2, 7, -1]", "[3, 1, 2, 255]", "hello", "abc"]
+    assert messages(c) == ["[3, 1.5, -2.0, 30.0]", "[2, 7, -1]", "[3, 1, 2, 255]", "hello", "abc"]
     assert c.snapshot().runtime_state is RuntimeState.STOPPED
     assert conn.recv(16) == b""  # socket_close closed the connection
     conn.close()
@@ -130,16 +120,16 @@ def test_reads_time_out_in_ticks_with_the_manual_failure_values(server: socket.s
     )
     conn = _accept(c, server)
     c.run_for(0.4)
-    assert _texts(c) == []
+    assert messages(c) == []
     c.run_for(0.2)
-    assert _texts(c) == [""]  # 0.5 s timeout: an empty string
+    assert messages(c) == [""]  # 0.5 s timeout: an empty string
     c.run_for(0.3)
-    assert _texts(c) == ["", "[0, -1, -1]", "[0, nan, nan]"]
+    assert messages(c) == ["", "[0, -1, -1]", "[0, nan, nan]"]
     assert _recv_exactly(conn, 8) == b"GET POS\n"
     c.run_for(1.8)
-    assert len(_texts(c)) == 3  # socket_get_var waits its 2 s
+    assert len(messages(c)) == 3  # socket_get_var waits its 2 s
     c.run_for(0.3)
-    assert _texts(c)[-1] == "0"  # no answer to GET within 2 s
+    assert messages(c)[-1] == "0"  # no answer to GET within 2 s
     conn.close()
 
 
@@ -170,7 +160,7 @@ def test_only_loopback_is_reachable(
         '  textmsg(socket_send_line("x", "nope"))\nend\n'
     )
     c.run_for(0.05)
-    assert _texts(c) == ["False", "False", "True", "False"]
+    assert messages(c) == ["False", "False", "True", "False"]
     assert "not a loopback address" in caplog.text
     assert "not an IP address" in caplog.text
     assert c.snapshot().runtime_state is RuntimeState.STOPPED
@@ -181,7 +171,7 @@ def test_refused_connection_returns_false() -> None:
         port = _port(srv)  # closed again: nothing listens there now
     c = _start(f'def p():\n  textmsg(socket_open("127.0.0.1", {port}))\nend\n')
     c.run_for(0.1)
-    assert _texts(c) == ["False"]
+    assert messages(c) == ["False"]
 
 
 def test_sockets_close_when_the_program_stops(server: socket.socket) -> None:
@@ -201,7 +191,7 @@ def test_sockets_close_when_the_program_stops(server: socket.socket) -> None:
 def test_bad_arguments_stop_the_program_with_an_error() -> None:
     c = _start("def p():\n  socket_read_byte_list(31)\nend\n")
     c.run_for(0.02)
-    assert any("1..30" in e for e in _errors(c))
+    assert any("1..30" in e for e in errors(c))
 
 
 # ---- the parsers on real byte sequences: whole, byte by byte, with trailing bytes
@@ -267,7 +257,7 @@ def test_sockets_opened_in_a_row_reach_the_peer_10_ms_apart(server: socket.socke
                     second_at = tick
         assert first_at is not None and second_at is not None
         assert (second_at - first_at) * 0.002 >= SOCKET_OPEN_MIN_S
-        assert "both" in _texts(c)
+        assert "both" in messages(c)
 
 
 def test_a_robot_connection_does_not_keep_a_client_from_listening_on_its_local_port(

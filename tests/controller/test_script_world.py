@@ -6,24 +6,7 @@ import pytest
 
 from rtde_emu.controller.controller import Controller
 from rtde_emu.physics.kinematic_plant import KinematicPlant
-from rtde_emu.state import MessageKind, RuntimeState
-
-
-def _start(c: Controller, text: str) -> None:
-    """Load and run the program's first tick (what it does before its first wait)."""
-    fut = c.load_script(text)
-    c.tick()
-    assert fut.result(timeout=0) is None
-
-
-def _run(c: Controller, text: str, ticks: int = 3000) -> list[str]:
-    _start(c, text)
-    for _ in range(ticks):
-        if c.snapshot().runtime_state is RuntimeState.STOPPED:
-            break
-        c.tick()
-    c.tick()
-    return [m.text for m in c.drain_messages(0) if m.kind is MessageKind.RUNTIME_EXCEPTION]
+from tests.support.controller import run_to_end, start
 
 
 def _until(c: Controller, reg: int, value: int, ticks: int = 3000) -> None:
@@ -41,7 +24,7 @@ def c() -> Controller:
 
 def test_frames_attached_to_the_tcp_follow_it(c: Controller) -> None:
     assert (
-        _run(
+        run_to_end(
             c,
             """
         start = get_actual_tcp_pose()
@@ -89,13 +72,13 @@ def test_frames_attached_to_the_tcp_follow_it(c: Controller) -> None:
     ],
 )
 def test_world_model_errors_stop_the_program(c: Controller, text: str, message: str) -> None:
-    errors = _run(c, text)
+    errors = run_to_end(c, text)
     assert len(errors) == 1 and message in errors[0], errors
 
 
 def test_payload_from_attached_frames(c: Controller) -> None:
     assert (
-        _run(
+        run_to_end(
             c,
             """
         add_frame("gripper", p[0, 0, 0, 0, 0, 0], "flange")
@@ -123,7 +106,7 @@ def test_payload_from_attached_frames(c: Controller) -> None:
 
 def test_a_linear_conveyor_moves_the_tcp_along_its_direction(c: Controller) -> None:
     y0 = c.snapshot().actual_TCP_pose[1]
-    _start(
+    start(
         c,
         """
         encoder_enable_set_tick_count(0, 0)
@@ -152,19 +135,19 @@ def test_a_linear_conveyor_moves_the_tcp_along_its_direction(c: Controller) -> N
 
 
 def test_a_pulse_decoder_counts_input_edges(c: Controller) -> None:
-    _start(c, "encoder_enable_pulse_decode(1, 3, 8, 9)\nsleep(10)\n")
+    start(c, "encoder_enable_pulse_decode(1, 3, 8, 9)\nsleep(10)\n")
     for level in [1, 0, 1, 0, 1, 0, 0, 1]:
         c._regs.digital_in = level << 8  # configurable input 0 = pin 8
         c.tick()
     assert c.snapshot().encoder1_raw == 4  # rising edges
-    assert _run(c, "x = encoder_unwind_delta_tick_count(1, 2147483647 + 2147483643)\n"
+    assert run_to_end(c, "x = encoder_unwind_delta_tick_count(1, 2147483647 + 2147483643)\n"
                    "write_output_integer_register(0, floor(x))\n") == []  # fmt: skip
     assert c.snapshot().output_int_registers[0] == -6
 
 
 def test_path_offset_in_base_and_tcp_frames(c: Controller) -> None:
     z0 = c.snapshot().actual_TCP_pose[2]
-    _start(
+    start(
         c,
         """
         path_offset_enable()
@@ -187,14 +170,14 @@ def test_path_offset_in_base_and_tcp_frames(c: Controller) -> None:
     # the boot tool points down: +0.01 along the TCP z axis is -0.01 in base z
     assert s.output_double_registers[2] == pytest.approx(z0 - 0.01, abs=1e-4)
     c.stop_program()
-    assert _run(c, "path_offset_set(p[0,0,0.01,0,0,0], 1)\n") == [
+    assert run_to_end(c, "path_offset_set(p[0,0,0.01,0,0,0], 1)\n") == [
         "path_offset_set: call path_offset_enable() first"
     ]
 
 
 def test_frame_tracking_follows_a_moving_frame(c: Controller) -> None:
     y0 = c.snapshot().actual_TCP_pose[1]
-    _start(
+    start(
         c,
         """
         add_frame("belt", p[0.3, 0, 0, 0, 0, 0])
@@ -214,7 +197,7 @@ def test_frame_tracking_follows_a_moving_frame(c: Controller) -> None:
 
 def test_a_tracking_ends_with_its_program_and_the_arm_stays_put(c: Controller) -> None:
     y0 = c.snapshot().actual_TCP_pose[1]
-    _start(
+    start(
         c,
         """
         path_offset_enable()
