@@ -18,16 +18,13 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import time
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import _root  # noqa: F401 - puts the repository root on sys.path
 
-from rtde_emu.controller.controller import Controller  # noqa: E402
-from rtde_emu.physics.mujoco_plant import DEFAULT_SCENE, MujocoPlant  # noqa: E402
-from rtde_emu.physics.robots import ARMS, robot_model  # noqa: E402
+from rtde_emu.controller.controller import Controller
+from rtde_emu.physics.mujoco_plant import DEFAULT_SCENE, MujocoPlant
+from rtde_emu.physics.robots import ARMS, robot_model
 
 MOVEL_LOOP = (
     "def lloop():\n  while True:\n"

@@ -16,24 +16,15 @@ from __future__ import annotations
 
 import argparse
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "bench"))
+from _root import ROOT
+from headroom import MOVEJ_LOOP, cpu_seconds, free, run_probe, send_script
 
-from headroom import (  # noqa: E402 - after the path
-    MOVEJ_LOOP,
-    cpu_seconds,
-    free,
-    run_probe,
-    send_script,
-    start_emulator,
-    stop,
-)
+from tests.support import dashboard
+from tests.support.launcher import launch, spawn, stop_process, wait_serving
 
 CELL = """scene = "handover"
 options = ["--no-camera"]
@@ -57,24 +48,16 @@ def start_cell(a: str, b: str) -> subprocess.Popen[bytes]:
             raise SystemExit(f"{h} is already serving; pick other addresses")
     tmp = Path(tempfile.mkdtemp(prefix="rtde-emu-cell-"))
     (tmp / "cell.toml").write_text(CELL.format(a=a, b=b))
-    log = (tmp / "cell.log").open("wb")
-    proc = subprocess.Popen([sys.executable, "-m", "rtde_emu", "cell", str(tmp / "cell.toml")],
-                            cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)  # fmt: skip
-    deadline = time.monotonic() + 60
-    while (tmp / "cell.log").read_bytes().count(b"Ctrl-C to stop") < 2:
-        if proc.poll() is not None or time.monotonic() > deadline:
-            raise SystemExit(f"the cell did not start:\n{(tmp / 'cell.log').read_text()}")
-        time.sleep(0.1)
+    log = tmp / "cell.log"
+    proc = spawn(["cell", str(tmp / "cell.toml")], log_path=log, cwd=ROOT)
+    if not wait_serving(proc, [a, b], log_path=log, ready_lines=2):  # a banner an arm
+        stop_process(proc)
+        raise SystemExit(f"the cell did not start:\n{log.read_text()}")
     return proc
 
 
 def safety(host: str) -> str:
-    import socket
-
-    with socket.create_connection((host, 29999), timeout=5) as s:
-        s.recv(256)
-        s.sendall(b"safetystatus\n")
-        return s.recv(256).decode().strip().split(": ")[-1]
+    return dashboard.ask(host, "safetystatus")[0].split(": ")[-1]
 
 
 def measure(pids: list[int], hosts: list[str], seconds: float) -> tuple[float, dict]:  # type: ignore[type-arg]
@@ -94,7 +77,7 @@ def main() -> None:
     procs: list[subprocess.Popen[bytes]] = []
     keep = []
     try:
-        sep = [start_emulator(x, "--robot", "ur5e", "--scene", "handover", "--no-camera")[0]
+        sep = [launch(x, "--robot", "ur5e", "--scene", "handover", "--no-camera", cwd=ROOT)
                for x in h[:2]]  # fmt: skip
         procs += sep
         keep += [send_script(x, MOVEJ_LOOP) for x in h[:2]]
@@ -107,7 +90,7 @@ def main() -> None:
             k.close()
         keep.clear()
         for p in sep:
-            stop(p)
+            stop_process(p)
         cell = start_cell(h[2], h[3])
         procs.append(cell)
         keep += [send_script(x, MOVEJ_LOOP) for x in h[2:]]
@@ -120,7 +103,7 @@ def main() -> None:
         for k in keep:
             k.close()
         for p in procs:
-            stop(p)
+            stop_process(p)
     print(f"\n{'figure':<40} {'value':>18}  goal")
     for name, value in rows:
         print(f"{name + ': missed / robot:wall, safety':<44} {value:>24}  0 / >= 0.999 NORMAL")

@@ -97,22 +97,22 @@ def main() -> None:
         help="Python with rtde_emu installed (default: the checkout's .venv)",
     )
     args = ap.parse_args()
-    sys.path.insert(0, str(args.iscoin.resolve()))
-    root = Path(__file__).resolve().parents[1]
-    sys.path.insert(0, str(root / "bench"))
-    import headroom
+    sys.path.insert(0, str(args.iscoin.resolve()))  # ISCoin: a checkout of its own
+    from _root import ROOT
+
+    from tests.support.launcher import launch, stop_process
 
     base, n = args.first.rsplit(".", 1)
     hosts = [f"{base}.{int(n) + i}" for i in range(args.robots)]
     emus: list[subprocess.Popen[bytes]] = []
     try:
-        python = args.emulator_python or str(root / ".venv" / "bin" / "python")
+        python = args.emulator_python or str(ROOT / ".venv" / "bin" / "python")
         for h in hosts:
-            emus.append(headroom.start_emulator(h, python=python)[0])
+            emus.append(launch(h, python=python, cwd=ROOT, timeout=30.0))
         run(hosts)
     finally:
         for e in emus:
-            headroom.stop(e)
+            stop_process(e)
 
 
 def run(hosts: list[str]) -> None:

@@ -28,8 +28,7 @@ import time
 import traceback
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from _root import ROOT
 
 GROUPS = {
     "dashboard": ["dashboard"],

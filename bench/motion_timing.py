@@ -10,19 +10,16 @@ measured duration and the error; then the cost of one ``ik_nearest`` call.
 from __future__ import annotations
 
 import math
-import sys
 import time
-from pathlib import Path
 
+import _root  # noqa: F401 - puts the repository root on sys.path
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from rtde_emu.controller.controller import HOME_Q, Controller  # noqa: E402
-from rtde_emu.physics import kinematics as kin  # noqa: E402
-from rtde_emu.physics.kinematic_plant import KinematicPlant  # noqa: E402
-from rtde_emu.physics.robots import UR3E  # noqa: E402
-from rtde_emu.state import RuntimeState  # noqa: E402
+from rtde_emu.controller.controller import HOME_Q, Controller
+from rtde_emu.physics import kinematics as kin
+from rtde_emu.physics.kinematic_plant import KinematicPlant
+from rtde_emu.physics.robots import UR3E
+from rtde_emu.state import RuntimeState
 
 JOINT = [  # name, joint offsets from home, a, v, t
     ("movej long trapezoid", (0.5, -0.2, 0.15, 0.0, 0.1, -0.3), 5.0, 1.0, 0.0),

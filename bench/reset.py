@@ -16,43 +16,21 @@ dashboard connection, one at a time, each after the previous reply. Prints:
 from __future__ import annotations
 
 import argparse
-import socket
 import statistics
-import struct
 import sys
 import tempfile
 import threading
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import _root  # noqa: F401 - puts the repository root on sys.path
 
-from rtde_emu.testing import RobotOptions, start_robot  # noqa: E402
+from tests.support.dashboard import Dashboard
+from tests.support.launcher import RobotOptions, start_robot
+from tests.support.rtde import RtdeClient
 
 P99_GOAL_MS = 50.0
 RSS_GOAL = 0.05
-
-
-def _packet(kind: str, payload: bytes = b"") -> bytes:
-    return struct.pack(">HB", 3 + len(payload), ord(kind)) + payload
-
-
-def _read_packet(sock: socket.socket) -> tuple[int, bytes]:
-    head = b""
-    while len(head) < 3:
-        chunk = sock.recv(3 - len(head))
-        if not chunk:
-            raise ConnectionError("RTDE closed")
-        head += chunk
-    size, kind = struct.unpack(">HB", head)
-    body = b""
-    while len(body) < size - 3:
-        chunk = sock.recv(size - 3 - len(body))
-        if not chunk:
-            raise ConnectionError("RTDE closed")
-        body += chunk
-    return kind, body
 
 
 class RtdeReader(threading.Thread):
@@ -60,15 +38,7 @@ class RtdeReader(threading.Thread):
 
     def __init__(self, host: str) -> None:
         super().__init__(daemon=True)
-        s = socket.create_connection((host, 30004), timeout=5)
-        s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        s.sendall(_packet("V", struct.pack(">H", 2)))
-        _read_packet(s)
-        s.sendall(_packet("O", struct.pack(">d", 500.0) + b"timestamp,actual_q"))
-        _read_packet(s)
-        s.sendall(_packet("S"))
-        _read_packet(s)
-        self.sock = s
+        self.client = RtdeClient(host).subscribe(["timestamp", "actual_q"])
         self.packages = 0
         self.max_gap_s = 0.0
         self.error: Exception | None = None
@@ -79,7 +49,7 @@ class RtdeReader(threading.Thread):
         last = None
         try:
             while not self.stop:
-                kind, _ = _read_packet(self.sock)
+                kind, _ = self.client.next_packet()
                 if kind != ord("U"):
                     continue
                 now = time.monotonic()
@@ -107,15 +77,11 @@ def main() -> int:
         try:
             reader = RtdeReader(robot.host)
             reader.start()
-            dash = socket.create_connection((robot.host, 29999), timeout=10)
-            dash.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            lines = dash.makefile("rb")
-            lines.readline()  # greeting
+            dash = Dashboard(robot.host)
 
             def reset() -> float:
                 t0 = time.perf_counter()
-                dash.sendall(b"emu reset\n")
-                reply = lines.readline()
+                reply = dash.raw("emu reset")
                 dt = time.perf_counter() - t0
                 if not reply.startswith(b"Robot reset"):
                     raise RuntimeError(f"unexpected reply {reply!r}")
@@ -134,7 +100,7 @@ def main() -> int:
             rss1 = _rss_kib(robot.process.pid)
             connected = reader.is_alive() and reader.error is None
             reader.stop = True
-            reader.sock.close()
+            reader.client.close()
             dash.close()
         finally:
             robot.stop()

@@ -27,28 +27,24 @@ import os
 import socket
 import struct
 import subprocess
-import sys
 import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from _root import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from tests.e2e.urbasic_client import UrbasicRtde  # noqa: E402
-from tests.fuzz.harness import kill_process  # noqa: E402 - after the path
+from tests.e2e.urbasic_client import UrbasicRtde
+from tests.support.launcher import launch, stop_process
+from tests.support.rtde import RtdeClient
 
 RTDE_PORT = 30004
 REALTIME_PORT = 30003
-DASHBOARD_PORT = 29999
 OWN_HOST = "127.0.0.250"
 TICK_S = 0.002
 RECIPE = ("timestamp", "actual_q", "actual_qd", "robot_mode")
 RECIPE_FORMAT = ">B d 6d 6d i".replace(" ", "")  # recipe id, then the values
-HEADER = struct.Struct(">HB")
 
 HOME = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
 AWAY = [0.8, -1.2708, 1.2708, -1.5708, -1.5708, 0.5]
@@ -63,7 +59,7 @@ LOOP_PROGRAM = (
 
 
 # ---------------------------------------------------------------------------------------------
-# A minimal protocol-2 RTDE subscriber
+# Protocol-2 RTDE subscribers (the test kit's client), one thread each
 # ---------------------------------------------------------------------------------------------
 
 
@@ -84,51 +80,23 @@ class V2Client(threading.Thread):
         self.ready = threading.Event()
         self.stop = threading.Event()
         self.error: BaseException | None = None
-        self._sock = socket.create_connection((host, RTDE_PORT), timeout=2.0)
-        self._sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        self._buf = bytearray()
-
-    def _request(self, kind: str, payload: bytes = b"") -> bytes:
-        self._sock.sendall(HEADER.pack(HEADER.size + len(payload), ord(kind)) + payload)
-        while True:
-            _, got, body = self._next_packet()
-            if chr(got) == kind:
-                return body
-            # anything else (a text message) is skipped while waiting for the reply
-
-    def _next_packet(self) -> tuple[int, int, bytes]:
-        while True:
-            if len(self._buf) >= HEADER.size:
-                size, kind = HEADER.unpack_from(self._buf)
-                if size < HEADER.size:
-                    raise RuntimeError(f"bad RTDE packet size {size}")
-                if len(self._buf) >= size:
-                    body = bytes(self._buf[HEADER.size : size])
-                    del self._buf[:size]
-                    return size, kind, body
-            chunk = self._sock.recv(65536)
-            if not chunk:
-                raise RuntimeError("RTDE connection closed by the robot")
-            self._buf += chunk
+        self.rtde = RtdeClient(host, RTDE_PORT, timeout=2.0)
 
     def setup(self) -> None:
-        if self._request("V", struct.pack(">H", 2)) != b"\x01":
-            raise RuntimeError("protocol 2 refused")
-        reply = self._request("O", struct.pack(">d", 500.0) + ",".join(RECIPE).encode())
-        types = reply[1:].decode()
-        if types != "DOUBLE,VECTOR6D,VECTOR6D,INT32":
+        self.rtde.handshake(2)
+        types = self.rtde.setup_outputs(RECIPE)
+        if types != ["DOUBLE", "VECTOR6D", "VECTOR6D", "INT32"]:
             raise RuntimeError(f"unexpected output types {types!r}")
-        if self._request("S") != b"\x01":
-            raise RuntimeError("start refused")
+        self.rtde.start()
 
     def run(self) -> None:
         try:
             self.setup()
             self.ready.set()
             size_expected = struct.calcsize(RECIPE_FORMAT)
-            self._sock.settimeout(1.0)
+            self.rtde.sock.settimeout(1.0)
             while not self.stop.is_set():
-                _, kind, body = self._next_packet()
+                kind, body = self.rtde.next_packet()
                 now = time.monotonic()
                 if kind != ord("U") or len(body) != size_expected:
                     continue
@@ -143,7 +111,7 @@ class V2Client(threading.Thread):
     def close(self) -> None:
         self.stop.set()
         try:
-            self._sock.close()
+            self.rtde.close()
         except OSError:
             pass
 
@@ -159,32 +127,6 @@ def answers(host: str) -> bool:
             return True
     except OSError:
         return False
-
-
-def start_emulator(host: str) -> subprocess.Popen[bytes]:
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "rtde_emu", "--host", host],
-        cwd=ROOT,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-    )
-    deadline = time.monotonic() + 30.0
-    while time.monotonic() < deadline:
-        if proc.poll() is not None:
-            err = proc.stderr.read().decode(errors="replace") if proc.stderr else ""
-            raise SystemExit(f"emulator exited with {proc.returncode}:\n{err}")
-        try:
-            with socket.create_connection((host, DASHBOARD_PORT), timeout=0.5) as s:
-                s.settimeout(2.0)
-                if s.recv(64).startswith(b"Connected:"):
-                    return proc
-        except OSError:
-            time.sleep(0.1)
-    proc.kill()
-    raise SystemExit("emulator did not come up within 30 s")
-
-
-stop_emulator = kill_process  # SIGTERM, then SIGKILL after 5 s
 
 
 def find_emulator_pid(host: str) -> int | None:
@@ -265,7 +207,7 @@ def main() -> None:
     if not answers(host):
         print(f"no RTDE server on {host}; starting an emulator on {OWN_HOST}")
         host = OWN_HOST
-        proc = start_emulator(host)
+        proc = launch(host, cwd=ROOT, timeout=30.0)
     pid = args.pid or (proc.pid if proc else find_emulator_pid(host))
 
     clients: list[V2Client] = []
@@ -357,7 +299,7 @@ def main() -> None:
         if urbasic is not None:
             urbasic.close()
         if proc is not None:
-            stop_emulator(proc)
+            stop_process(proc)
 
 
 if __name__ == "__main__":

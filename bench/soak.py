@@ -21,17 +21,15 @@ import random
 import signal
 import socket
 import struct
-import sys
 import threading
 import time
 import urllib.request
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import _root  # noqa: F401 - puts the repository root on sys.path
 
-from tests.fuzz.harness import read_packets, rtde_request  # noqa: E402
-from tests.fuzz.probes import Run, table  # noqa: E402
+from tests.fuzz.probes import Run, table
+from tests.support.dashboard import Dashboard
+from tests.support.rtde import read_packets, request
 
 RECIPES = [b"timestamp,actual_q", b"timestamp,robot_mode,safety_mode,runtime_state",
            b"actual_TCP_pose,actual_qd,output_int_register_0", b"timestamp,target_speed_fraction"]  # fmt: skip
@@ -55,13 +53,12 @@ class Sessions:
     def rtde(self, rnd: random.Random) -> None:
         with socket.create_connection((self.host, 30004), timeout=10) as s:
             buf = bytearray()
-            rtde_request(s, buf, "V", b"\x00\x02")
-            rtde_request(
-                s, buf, "O", struct.pack(">d", rnd.choice([125.0, 500.0])) + rnd.choice(RECIPES)
-            )
+            request(s, "V", b"\x00\x02", buf=buf)
+            frequency = struct.pack(">d", rnd.choice([125.0, 500.0]))
+            request(s, "O", frequency + rnd.choice(RECIPES), buf=buf)
             if rnd.random() < 0.5:
-                rtde_request(s, buf, "I", b"input_int_register_30")
-            rtde_request(s, buf, "S")
+                request(s, "I", b"input_int_register_30", buf=buf)
+            request(s, "S", buf=buf)
             n = 0
             end = time.monotonic() + rnd.uniform(0.5, 3.0)
             while time.monotonic() < end:
@@ -69,21 +66,17 @@ class Sessions:
             if n == 0:
                 raise RuntimeError("no data package")
             if rnd.random() < 0.3:
-                rtde_request(s, buf, "P")
+                request(s, "P", buf=buf)
             if rnd.random() < 0.2:
                 s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
 
     def dashboard(self, rnd: random.Random) -> None:
-        with socket.create_connection((self.host, 29999), timeout=10) as s:
-            f = s.makefile("rb")
-            f.readline()
-            for cmd in rnd.sample([b"robotmode", b"programState", b"safetystatus", b"running",
-                                   b"get loaded program", b"PolyscopeVersion"], 3):  # fmt: skip
-                s.sendall(cmd + b"\n")
-                if not f.readline():
+        with Dashboard(self.host) as db:
+            for cmd in rnd.sample(["robotmode", "programState", "safetystatus", "running",
+                                   "get loaded program", "PolyscopeVersion"], 3):  # fmt: skip
+                if not db.raw(cmd):
                     raise RuntimeError(f"no reply to {cmd!r}")
-            s.sendall(b"quit\n")
-            f.readline()
+            db.raw("quit")
 
     def reader(self, port: int, rnd: random.Random) -> None:
         with socket.create_connection((self.host, port), timeout=10) as s:

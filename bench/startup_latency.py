@@ -13,82 +13,36 @@ from __future__ import annotations
 import argparse
 import socket
 import statistics
-import struct
-import subprocess
-import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from _root import ROOT
 
-
-def _packet(kind: str, payload: bytes = b"") -> bytes:
-    return struct.pack(">HB", 3 + len(payload), ord(kind)) + payload
-
-
-def _read_packet(sock: socket.socket) -> tuple[int, bytes]:
-    head = b""
-    while len(head) < 3:
-        chunk = sock.recv(3 - len(head))
-        if not chunk:
-            raise ConnectionError("RTDE closed")
-        head += chunk
-    size, kind = struct.unpack(">HB", head)
-    body = b""
-    while len(body) < size - 3:
-        chunk = sock.recv(size - 3 - len(body))
-        if not chunk:
-            raise ConnectionError("RTDE closed")
-        body += chunk
-    return kind, body
-
-
-def _rtde(host: str) -> socket.socket:
-    s = socket.create_connection((host, 30004), timeout=5)
-    s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-    s.sendall(_packet("V", struct.pack(">H", 2)))
-    _read_packet(s)
-    names = b"timestamp,target_qd,actual_qd"
-    s.sendall(_packet("O", struct.pack(">d", 500.0) + names))
-    _read_packet(s)
-    s.sendall(_packet("S"))
-    _read_packet(s)
-    return s
+from tests.support.launcher import launch, stop_process
+from tests.support.rtde import RtdeClient
 
 
 def one_run(host: str) -> tuple[float, float, float, float]:
     t0 = time.monotonic()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "rtde_emu", "--host", host],
-        cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )  # fmt: skip
+    proc = launch(host, cwd=ROOT, poll_s=0.005)  # returns at the dashboard's greeting
     try:
-        while True:
-            try:
-                with socket.create_connection((host, 29999), timeout=0.2) as d:
-                    if d.recv(64).startswith(b"Connected"):
-                        break
-            except OSError:
-                if proc.poll() is not None:
-                    raise RuntimeError("rtde-emu exited") from None
-                time.sleep(0.005)
         startup = time.monotonic() - t0
         rss_kib = int(Path(f"/proc/{proc.pid}/status").read_text().split("VmRSS:")[1].split()[0])
         rt = socket.create_connection((host, 30003), timeout=5)
-        r = _rtde(host)
+        r = RtdeClient(host).subscribe(["timestamp", "target_qd", "actual_qd"])
         time.sleep(0.3)
         rt.sendall(b"movej([0.5, -1.5708, 1.5708, -1.5708, -1.5708, 0], a=1.4, v=1.05)\n")
         sent = time.monotonic()
         target = actual = None
         while actual is None:
-            kind, body = _read_packet(r)
+            kind, body = r.next_packet()
             if kind != ord("U"):
                 continue
-            values = struct.unpack(">d6d6d", body[1:])
+            values = r.decode(body)
             now = time.monotonic()
-            if target is None and any(abs(v) > 1e-9 for v in values[1:7]):
+            if target is None and any(abs(v) > 1e-9 for v in values["target_qd"]):
                 target = now - sent
-            if any(abs(v) > 1e-6 for v in values[7:13]):
+            if any(abs(v) > 1e-6 for v in values["actual_qd"]):
                 actual = now - sent
             if now - sent > 5:
                 raise RuntimeError("no motion within 5 s")
@@ -96,8 +50,7 @@ def one_run(host: str) -> tuple[float, float, float, float]:
         rt.close()
         return startup, rss_kib / 1024, (target or 0.0) * 1e3, actual * 1e3
     finally:
-        proc.terminate()
-        proc.wait(5)
+        stop_process(proc)
 
 
 def main() -> None:

@@ -22,17 +22,16 @@ import faulthandler
 import signal
 import socket
 import struct
-import sys
 import time
 from collections import Counter
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import _root  # noqa: F401 - puts the repository root on sys.path
 
-from rtde_emu.server.limits import PORT_LIMITS  # noqa: E402
-from tests.fuzz.harness import PORT, read_packets, rtde_packet, rtde_request  # noqa: E402
-from tests.fuzz.probes import Run, table  # noqa: E402
+from rtde_emu.server.limits import PORT_LIMITS
+from tests.fuzz.harness import PORT
+from tests.fuzz.probes import Run, table
+from tests.support.rtde import RtdeClient, read_packets
+from tests.support.rtde import packet as rtde_packet
 
 LIMIT_NAME = {
     "dashboard": "dashboard", "primary": "primary", "secondary": "secondary",
@@ -104,16 +103,17 @@ def abuse(socks: list[tuple[str, socket.socket]]) -> None:
 
 def well_behaved_rtde(host: str, seconds: float = 3.0) -> int:
     """Packages a new RTDE client gets in ``seconds`` while the storm is on."""
-    with socket.create_connection((host, 30004), timeout=10) as s:
-        buf = bytearray()
-        rtde_request(s, buf, "V", b"\x00\x02")
-        rtde_request(s, buf, "O", struct.pack(">d", 500.0) + b"timestamp")
-        rtde_request(s, buf, "S")
+    client = RtdeClient(host, timeout=10).subscribe(["timestamp"])
+    try:
         n = 0
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            n += sum(1 for t, _ in read_packets(s, buf, 0.2, until=end) if t == ord("U"))
+            n += sum(
+                1 for t, _ in read_packets(client.sock, client.buf, 0.2, until=end) if t == ord("U")
+            )
         return n
+    finally:
+        client.close()
 
 
 def stop_timings(sockets: int) -> list[tuple[str, str, str, str]]:

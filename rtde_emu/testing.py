@@ -38,11 +38,18 @@ ur20, ur5, ...; ``rtde-emu --robot``); the handle's ``model`` is its
 Parallel runs (``pytest -n 4``) and other test runs on the same machine are safe: an address
 is claimed with an exclusive lock file in the temporary directory before any of its ports is
 checked, and a start that still loses a port race moves to the next address.
+
+The launcher
+------------
+The fixtures' way of starting a robot is public, for benchmarks and harnesses of your own:
+:func:`launch` starts ``python -m rtde_emu --host H ...`` and waits until its dashboard
+greets; :func:`spawn` and :func:`wait_serving` are its two halves (``rtde-emu cell``, a robot
+without a dashboard); :func:`claim_host` / :func:`try_claim` hand out addresses with the
+fixtures' locks, :func:`stop_process` ends a process.
 """
 
 from __future__ import annotations
 
-import contextlib
 import itertools
 import json
 import os
@@ -53,10 +60,10 @@ import sys
 import tempfile
 import time
 import urllib.request
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, Literal
 
 import pytest
 
@@ -68,6 +75,10 @@ except ImportError:  # not POSIX: port checks only
     fcntl = None  # type: ignore[assignment]
 
 PORTS = (29999, 30001, 30002, 30003, 30004, 30011, 30012, 30013, 63352, 4242)
+DASHBOARD_PORT = 29999
+GREETING = b"Connected: Universal Robots Dashboard Server"
+READY_LINE = b"Ctrl-C to stop"
+"""The banner's last line: printed once every port serves (``rtde-emu cell``: once an arm)."""
 BOOT_TIMEOUT_S = 60.0
 LOG_LINES_ON_FAILURE = 400
 LOG_SETTLE_S = 0.3
@@ -100,8 +111,15 @@ def _port_free(host: str, port: int) -> bool:
     return True
 
 
+def ports_free(host: str) -> bool:
+    """None of a robot's ports (:data:`PORTS`) is taken on ``host``."""
+    return all(_port_free(host, p) for p in PORTS)
+
+
 @dataclass
-class _Claim:
+class Claim:
+    """An address held for one robot (a lock file) until :meth:`release`."""
+
     host: str
     lock: IO[bytes] | None
 
@@ -111,24 +129,30 @@ class _Claim:
             self.lock = None
 
 
-def claim_host(first: int = 2) -> _Claim:
+def try_claim(host: str) -> Claim | None:
+    """``host`` for a robot, or None if another run holds it or one of its ports is taken."""
+    lock = _lock(host)
+    if lock is False:
+        return None
+    if ports_free(host):
+        return Claim(host, lock)
+    if lock is not None:
+        lock.close()
+    return None
+
+
+def claim_host(first: int = 2) -> Claim:
     """A loopback address 127.0.0.N that no other robot uses, held until ``release()``."""
     worker = os.environ.get("PYTEST_XDIST_WORKER", "")
     start = first + (int(worker[2:]) * 17 if worker[2:].isdigit() else 0)  # spread workers
     for k in range(250):
-        n = 2 + (start - 2 + k) % 252
-        host = f"127.0.0.{n}"
-        lock = _lock(host)
-        if lock is False:
-            continue
-        if all(_port_free(host, p) for p in PORTS):
-            return _Claim(host, lock or None)
-        if lock:
-            lock.close()
+        claim = try_claim(f"127.0.0.{2 + (start - 2 + k) % 252}")
+        if claim is not None:
+            return claim
     raise RuntimeError("no free loopback address 127.0.0.2 .. 127.0.0.253 for a robot")
 
 
-def _lock(host: str) -> IO[bytes] | None | bool:
+def _lock(host: str) -> IO[bytes] | None | Literal[False]:
     """An exclusive lock on ``host`` (None without fcntl), or False if another holds it."""
     if fcntl is None:
         return None
@@ -139,6 +163,108 @@ def _lock(host: str) -> IO[bytes] | None | bool:
         f.close()
         return False
     return f
+
+
+# ---------------------------------------------------------------------------- the launcher
+def spawn(
+    args: Sequence[str],
+    *,
+    log_path: Path | None = None,
+    python: str = sys.executable,
+    **popen: Any,
+) -> subprocess.Popen[bytes]:
+    """``python -m rtde_emu ARGS``, its output (stdout and stderr) in ``log_path``; without
+    one, where ``popen`` sends it (discarded by default). ``popen`` goes to
+    :class:`subprocess.Popen` (``cwd``, ``env``, ...)."""
+    cmd = [python, "-m", "rtde_emu", *args]
+    if log_path is None:
+        popen.setdefault("stdout", subprocess.DEVNULL)
+        popen.setdefault("stderr", subprocess.DEVNULL)
+        return subprocess.Popen(cmd, **popen)
+    with log_path.open("wb") as out:
+        return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, **popen)
+
+
+def greets(host: str, timeout: float = 2.0) -> bool:
+    """A new connection to the dashboard on ``host`` gets its greeting."""
+    try:
+        with socket.create_connection((host, DASHBOARD_PORT), timeout=min(timeout, 0.5)) as s:
+            s.settimeout(timeout)
+            return s.recv(64).startswith(GREETING)
+    except OSError:
+        return False
+
+
+def wait_serving(
+    process: subprocess.Popen[Any],
+    hosts: Sequence[str],
+    *,
+    log_path: Path | None = None,
+    ready_lines: int = 1,
+    timeout: float = BOOT_TIMEOUT_S,
+    poll_s: float = 0.05,
+) -> bool:
+    """Wait until the dashboard of every one of ``hosts`` greets and, with a ``log_path``, the
+    log holds ``ready_lines`` banners (:data:`READY_LINE`, which follows the listeners by a
+    moment). False if the process exits or ``timeout`` seconds pass first.
+
+    No ``hosts`` waits for the banner alone (a robot without a dashboard: PolyScope X)."""
+    deadline = time.monotonic() + timeout
+    waiting = list(hosts)
+    while time.monotonic() < deadline and process.poll() is None:
+        waiting = [h for h in waiting if not greets(h)]
+        if not waiting and (
+            log_path is None or log_path.read_bytes().count(READY_LINE) >= ready_lines
+        ):
+            return True
+        time.sleep(poll_s)
+    return False
+
+
+def launch(
+    host: str,
+    *args: str,
+    log_path: Path | None = None,
+    timeout: float = BOOT_TIMEOUT_S,
+    poll_s: float = 0.05,
+    **popen: Any,
+) -> subprocess.Popen[bytes]:
+    """Start ``python -m rtde_emu --host HOST ARGS`` and wait until its dashboard greets
+    (:func:`spawn`, :func:`wait_serving`); the running process. ``popen`` goes to
+    :func:`spawn` (``python``, ``cwd``, ...).
+
+    Raises :class:`RobotDidNotStart` if a robot already serves on ``host``, or with the
+    emulator's output if it exits or does not serve within ``timeout`` seconds. Without a
+    ``log_path`` the output goes to an unnamed temporary file, read only for that message.
+    """
+    if greets(host):  # its dashboard would answer for the new one
+        raise RobotDidNotStart(f"a robot already serves on {host}; pick another address")
+    with tempfile.TemporaryFile() as scratch:
+        if log_path is None:
+            popen.setdefault("stdout", scratch)
+            popen.setdefault("stderr", subprocess.STDOUT)
+        proc = spawn(["--host", host, *args], log_path=log_path, **popen)
+        if wait_serving(proc, [host], log_path=log_path, timeout=timeout, poll_s=poll_s):
+            return proc
+        stop_process(proc)
+        scratch.seek(0)
+        out = log_path.read_bytes() if log_path is not None else scratch.read()
+    raise RobotDidNotStart(
+        f"rtde-emu --host {host} {' '.join(args)} did not serve (exit status "
+        f"{proc.returncode}):\n{out.decode(errors='replace')}"
+    )
+
+
+def stop_process(process: subprocess.Popen[Any], timeout: float = 5.0) -> int | None:
+    """SIGTERM, then SIGKILL after ``timeout`` seconds; the exit code."""
+    if process.poll() is None:
+        process.send_signal(signal.SIGTERM)
+        try:
+            process.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+    return process.returncode
 
 
 # ---------------------------------------------------------------------------- the robot
@@ -188,7 +314,7 @@ class URRobot:
     process: subprocess.Popen[bytes]
     log_path: Path
     options: RobotOptions = field(default_factory=RobotOptions)
-    _claim: _Claim | None = None
+    _claim: Claim | None = None
 
     @property
     def model(self) -> RobotModel:
@@ -276,17 +402,10 @@ class URRobot:
     def stop(self) -> int | None:
         """SIGTERM, then SIGKILL after 5 s; the exit code."""
         try:
-            if self.process.poll() is None:
-                self.process.send_signal(signal.SIGTERM)
-                try:
-                    self.process.wait(timeout=5)
-                except subprocess.TimeoutExpired:
-                    self.process.kill()
-                    self.process.wait()
+            return stop_process(self.process)
         finally:
             if self._claim is not None:
                 self._claim.release()
-        return self.process.returncode
 
 
 def start_robot(log_dir: Path, options: RobotOptions = RobotOptions()) -> URRobot:  # noqa: B008
@@ -298,36 +417,15 @@ def start_robot(log_dir: Path, options: RobotOptions = RobotOptions()) -> URRobo
     for attempt in itertools.count():
         claim = claim_host()
         log_path = log_dir / f"rtde-emu-{claim.host}.log"
-        with log_path.open("wb") as out:
-            proc = subprocess.Popen(
-                [sys.executable, "-m", "rtde_emu", "--host", claim.host, "--log-level", "INFO",
-                 *options.argv()],
-                stdout=out,
-                stderr=subprocess.STDOUT,
-            )  # fmt: skip
-        robot = URRobot(claim.host, proc, log_path, options, claim)
-        if _wait_until_serving(robot, time.monotonic() + BOOT_TIMEOUT_S):
+        args = ["--host", claim.host, "--log-level", "INFO", *options.argv()]
+        robot = URRobot(claim.host, spawn(args, log_path=log_path), log_path, options, claim)
+        if wait_serving(robot.process, [robot.host], log_path=log_path):
             return robot
         robot.stop()
         last = log_path.read_text(errors="replace")
         if "already in use" not in last or attempt >= 5:
             break  # not a lost race for a port: a real failure
     raise RobotDidNotStart(f"rtde-emu {' '.join(options.argv())} did not start:\n{last}")
-
-
-def _wait_until_serving(robot: URRobot, deadline: float) -> bool:
-    """The dashboard greets and the banner is out (it follows the listeners by a moment)."""
-    greeted = False
-    while time.monotonic() < deadline and robot.process.poll() is None:
-        if not greeted:
-            with contextlib.suppress(OSError):
-                with socket.create_connection((robot.host, 29999), timeout=0.5) as s:
-                    s.settimeout(2.0)
-                    greeted = s.recv(64).startswith(b"Connected: Universal Robots Dashboard")
-        if greeted and b"Ctrl-C to stop" in robot.log_path.read_bytes():
-            return True
-        time.sleep(0.05)
-    return False
 
 
 # ---------------------------------------------------------------------------- pytest hooks

@@ -3,7 +3,8 @@
 Everything here talks to a real ``rtde-emu`` process over real sockets on one loopback address
 of 127.0.0.100 ... 127.0.0.149 (claimed with the same lock files as ``rtde_emu.testing``, so
 parallel runs never share one). Nothing here knows how the emulator works inside: it sees what
-a client sees, plus what ``/proc`` says about the process.
+a client sees, plus what ``/proc`` says about the process. The clients are the test kit's
+(``tests/support``): its RTDE client, dashboard connection and primary listener.
 """
 
 from __future__ import annotations
@@ -13,19 +14,18 @@ import json
 import os
 import signal
 import socket
-import struct
 import subprocess
 import sys
 import tempfile
 import time
 import urllib.request
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from rtde_emu.protocol import primary
-from rtde_emu.testing import PORTS, _lock, _port_free
-from rtde_emu.testing import _Claim as Claim
+from tests.support.dashboard import ask
+from tests.support.launcher import Claim, spawn, stop_process, try_claim, wait_serving
+from tests.support.rtde import RtdeClient
 
 ROOT = Path(__file__).resolve().parents[2]
 FIRST_ADDRESS, LAST_ADDRESS = 100, 149
@@ -51,15 +51,9 @@ def claim_address(avoid: Sequence[str] = ()) -> Claim:
     released."""
     for n in range(FIRST_ADDRESS, LAST_ADDRESS + 1):
         host = f"127.0.0.{n}"
-        if host in avoid:
-            continue
-        lock = _lock(host)
-        if lock is False:
-            continue
-        if all(_port_free(host, p) for p in PORTS):
-            return Claim(host, lock or None)  # type: ignore[arg-type]
-        if lock:
-            lock.close()  # type: ignore[union-attr]
+        claim = None if host in avoid else try_claim(host)
+        if claim is not None:
+            return claim
     raise RuntimeError("no free loopback address in 127.0.0.100 .. 127.0.0.149")
 
 
@@ -80,7 +74,6 @@ class Emulator:
         self.log_path = Path(log_dir or tempfile.mkdtemp(prefix="rtde-emu-fuzz-")) / (
             f"rtde-emu-{self.host}.log"
         )
-        self._log = self.log_path.open("wb")
 
         def limits() -> None:
             if nofile is not None:
@@ -88,29 +81,17 @@ class Emulator:
 
                 resource.setrlimit(resource.RLIMIT_NOFILE, nofile)
 
-        self.process = subprocess.Popen(
-            [sys.executable, "-m", "rtde_emu", "--host", self.host, "--log-level", log_level,
-             *args],
-            stdout=self._log,
-            stderr=subprocess.STDOUT,
+        self.process = spawn(
+            ["--host", self.host, "--log-level", log_level, *args],
+            log_path=self.log_path,
             cwd=ROOT,
             preexec_fn=limits if nofile is not None else None,
-        )  # fmt: skip
+        )
         self.started_at = time.monotonic()
-        if not self._wait_serving(time.monotonic() + BOOT_TIMEOUT_S):
+        if not wait_serving(self.process, [self.host], log_path=self.log_path,
+                            timeout=BOOT_TIMEOUT_S):  # fmt: skip
             self.stop()
             raise RuntimeError(f"rtde-emu did not start:\n{self.log()[-4000:]}")
-
-    def _wait_serving(self, deadline: float) -> bool:
-        while time.monotonic() < deadline and self.process.poll() is None:
-            if b"Ctrl-C to stop" in self.log_path.read_bytes():
-                with contextlib.suppress(OSError):
-                    with socket.create_connection((self.host, 29999), timeout=2) as s:
-                        s.settimeout(5)
-                        if s.recv(64).startswith(b"Connected"):
-                            return True
-            time.sleep(0.05)
-        return False
 
     @classmethod
     def attach(cls, host: str, pid: int, log_path: Path) -> Emulator:
@@ -172,7 +153,6 @@ class Emulator:
             else:
                 code = self.process.returncode
         finally:
-            self._log.close()
             self.claim.release()
         return code, time.monotonic() - t
 
@@ -184,17 +164,12 @@ class Emulator:
             return None, time.monotonic() - t
         finally:
             if self.process.poll() is not None:
-                self._log.close()
                 self.claim.release()
         return code, time.monotonic() - t
 
     # ---------------------------------------------------------------- what a client sees
     def dashboard(self, command: str, timeout: float = 10.0) -> str:
-        with socket.create_connection((self.host, 29999), timeout=timeout) as s:
-            f = s.makefile("rb")
-            f.readline()
-            s.sendall(command.encode() + b"\n")
-            return f.readline().decode(errors="replace").rstrip("\n")
+        return ask(self.host, command, timeout=timeout)[0]
 
     def world(self, timeout: float = 10.0) -> dict[str, Any]:
         with urllib.request.urlopen(f"http://{self.host}:4242/world", timeout=timeout) as r:
@@ -205,9 +180,7 @@ class Emulator:
         return read_rtde(self.host, STATE_FIELDS)
 
 
-# ------------------------------------------------------------------------------ RTDE client
-HEADER = struct.Struct(">HB")
-
+# ------------------------------------------------------------------------------ RTDE
 STATE_FIELDS: dict[str, str] = {
     "robot_mode": "INT32",
     "safety_mode": "INT32",
@@ -228,136 +201,17 @@ STATE_FIELDS: dict[str, str] = {
 """What the fuzz never changes on purpose: modes, the program's run state, the speed slider,
 outputs and registers. Register 0 and the 40s are left to the harness's own probes."""
 
-_FMT = {"INT32": "i", "UINT32": "I", "UINT64": "Q", "DOUBLE": "d", "VECTOR6D": "6d",
-        "UINT8": "B", "BOOL": "?"}  # fmt: skip
-
-
-def rtde_packet(kind: str | int, payload: bytes = b"") -> bytes:
-    ptype = ord(kind) if isinstance(kind, str) else kind
-    return HEADER.pack(HEADER.size + len(payload), ptype) + payload
-
-
-def read_packets(sock: socket.socket, buf: bytearray, timeout: float,
-                 until: float | None = None) -> Iterator[tuple[int, bytes]]:  # fmt: skip
-    """RTDE packets from ``sock`` until ``timeout`` passes without one, EOF, or the monotonic
-    clock reaches ``until`` (a stream never pauses: give it an end)."""
-    sock.settimeout(timeout)
-    while until is None or time.monotonic() < until:
-        while len(buf) >= 3:
-            size, ptype = HEADER.unpack_from(buf)
-            if size < 3 or len(buf) < size:
-                break
-            body = bytes(buf[3:size])
-            del buf[:size]
-            yield ptype, body
-        try:
-            chunk = sock.recv(65536)
-        except TimeoutError:
-            return
-        if not chunk:
-            return
-        buf += chunk
-
-
-def rtde_request(sock: socket.socket, buf: bytearray, kind: str, payload: bytes = b"",
-                 timeout: float = 5.0) -> bytes:  # fmt: skip
-    """Send one request and return its reply's body (skipping data packages and messages)."""
-    sock.sendall(rtde_packet(kind, payload))
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        for ptype, body in read_packets(sock, buf, max(0.01, deadline - time.monotonic())):
-            if ptype == ord(kind):
-                return body
-        if _closed(sock):
-            raise ConnectionError(f"the robot closed the connection before replying to {kind!r}")
-    raise TimeoutError(f"no reply to RTDE {kind!r} in {timeout} s")
-
-
-def _closed(sock: socket.socket) -> bool:
-    try:
-        return sock.recv(1, socket.MSG_PEEK | socket.MSG_DONTWAIT) == b""
-    except BlockingIOError:
-        return False
-    except OSError:
-        return True
-
 
 def read_rtde(host: str, fields: dict[str, str], timeout: float = 5.0) -> dict[str, object]:
-    """One data package of ``fields`` from a fresh protocol-2 connection, as a dict."""
-    with socket.create_connection((host, 30004), timeout=timeout) as s:
-        buf = bytearray()
-        if rtde_request(s, buf, "V", struct.pack(">H", 2)) != b"\x01":
-            raise ConnectionError("protocol 2 refused")
-        reply = rtde_request(s, buf, "O", struct.pack(">d", 500.0) + ",".join(fields).encode())
-        types = reply[1:].decode().split(",")
-        if types != list(fields.values()):
-            raise ConnectionError(f"output types {types}")
-        if rtde_request(s, buf, "S") != b"\x01":
-            raise ConnectionError("start refused")
-        fmt = ">B" + "".join(_FMT[t] for t in types)
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            for ptype, body in read_packets(s, buf, 1.0):
-                if ptype == ord("U"):
-                    flat = list(struct.unpack(fmt, body))[1:]
-                    out: dict[str, object] = {}
-                    for name, t in zip(fields, types, strict=True):
-                        if t == "VECTOR6D":
-                            out[name] = tuple(flat[:6])
-                            del flat[:6]
-                        else:
-                            out[name] = flat.pop(0)
-                    return out
-    raise TimeoutError("no RTDE data package")
-
-
-# ------------------------------------------------------------------------------ primary client
-class PrimaryListener:
-    """A 30001 connection that collects the robot messages (text, runtime exceptions, keys)."""
-
-    def __init__(self, host: str, port: int = 30001) -> None:
-        self.sock = socket.create_connection((host, port), timeout=5)
-        self.parser = primary.PrimaryParser()
-        self.messages: list[primary.PrimaryMessage] = []
-
-    def poll(self, seconds: float) -> list[primary.PrimaryMessage]:
-        """Read for ``seconds``; the robot messages (not states) that arrived."""
-        deadline = time.monotonic() + seconds
-        new: list[primary.PrimaryMessage] = []
-        while True:
-            left = deadline - time.monotonic()
-            if left <= 0:
-                break
-            self.sock.settimeout(left)
-            try:
-                chunk = self.sock.recv(1 << 16)
-            except TimeoutError:
-                break
-            if not chunk:
-                raise ConnectionError("primary connection closed")
-            self.parser.receive_data(chunk)
-            while True:
-                ev = self.parser.next_event()
-                if isinstance(ev, primary.Signal):
-                    break
-                if not isinstance(ev, (primary.RobotStateMessage, primary.VersionMessage)):
-                    new.append(ev)
-        self.messages += new
-        return new
-
-    def wait_for(self, predicate: Any, timeout: float) -> primary.PrimaryMessage | None:
-        deadline = time.monotonic() + timeout
-        for m in self.messages:
-            if predicate(m):
-                return m
-        while time.monotonic() < deadline:
-            for m in self.poll(min(0.1, max(0.0, deadline - time.monotonic()))):
-                if predicate(m):
-                    return m
-        return None
-
-    def close(self) -> None:
-        self.sock.close()
+    """One data package of ``fields`` (name: RTDE type, as the robot must name it) from a fresh
+    protocol-2 connection, as a dict."""
+    client = RtdeClient(host, timeout=timeout).subscribe(list(fields))
+    try:
+        if client.types != list(fields.values()):
+            raise ConnectionError(f"output types {client.types}")
+        return client.data(timeout)
+    finally:
+        client.close()
 
 
 # ------------------------------------------------------------------------------ the monitor
@@ -425,11 +279,4 @@ def wait_port(host: str, port: int, timeout: float = 5.0) -> None:
     raise TimeoutError(f"{host}:{port} does not accept connections")
 
 
-def kill_process(proc: subprocess.Popen[Any]) -> None:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGTERM)
-        try:
-            proc.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+kill_process = stop_process  # the name bench/headroom.py imports it by

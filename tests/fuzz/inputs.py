@@ -37,13 +37,10 @@ from typing import Any
 from hypothesis import strategies as st
 
 from rtde_emu.protocol import primary
-from tests.fuzz.harness import (
-    PORT,
-    Emulator,
-    PrimaryListener,
-    read_packets,
-    rtde_packet,
-)
+from tests.fuzz.harness import PORT, Emulator
+from tests.support.primary import PrimaryListener
+from tests.support.rtde import packet as rtde_packet
+from tests.support.rtde import read_packets
 
 ENDINGS = ("close", "half-close", "reset", "linger")
 

@@ -33,10 +33,13 @@ import threading
 import time
 from dataclasses import dataclass, field
 
+from tests.support.rtde import RtdeClient
+from tests.support.rtde import request as _request  # noqa: F401 - bench/headroom.py's name
+
 RTDE_PORT = 30004
 DASHBOARD_PORT = 29999
 RECIPE = ("timestamp", "actual_q", "actual_qd", "robot_mode")
-TYPES = b"DOUBLE,VECTOR6D,VECTOR6D,INT32"
+TYPES = ["DOUBLE", "VECTOR6D", "VECTOR6D", "INT32"]
 TICK_S = 0.002
 GAP_LIMIT_S = 0.006
 HEADER = struct.Struct(">HB")
@@ -46,39 +49,15 @@ NEW_CONNECTION_PERIOD_S = 1.0
 WORST = 30
 
 
-def _request(sock: socket.socket, kind: str, payload: bytes = b"") -> bytes:
-    sock.sendall(HEADER.pack(HEADER.size + len(payload), ord(kind)) + payload)
-    buf = b""
-    while True:
-        while len(buf) < HEADER.size:
-            chunk = sock.recv(4096)
-            if not chunk:
-                raise ConnectionError("connection closed during the RTDE handshake")
-            buf += chunk
-        size, got = HEADER.unpack_from(buf)
-        while len(buf) < size:
-            chunk = sock.recv(4096)
-            if not chunk:
-                raise ConnectionError("connection closed during the RTDE handshake")
-            buf += chunk
-        body, buf = buf[HEADER.size : size], buf[size:]
-        if chr(got) == kind:
-            return body
-
-
-def subscribe(host: str, port: int = RTDE_PORT, timeout: float = 5.0) -> socket.socket:
-    """A started protocol-2 RTDE client at 500 Hz with the monitor's recipe."""
-    sock = socket.create_connection((host, port), timeout=timeout)
-    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-    if _request(sock, "V", struct.pack(">H", 2)) != b"\x01":
-        raise ConnectionError("RTDE protocol 2 refused")
-    reply = _request(sock, "O", struct.pack(">d", 500.0) + ",".join(RECIPE).encode())
-    if reply[1:] != TYPES:
-        raise ConnectionError(f"unexpected output types {reply!r}")
-    if _request(sock, "S") != b"\x01":
-        raise ConnectionError("RTDE start refused")
-    sock.setblocking(False)
-    return sock
+def subscribe(host: str, port: int = RTDE_PORT, timeout: float = 5.0) -> RtdeClient:
+    """A started protocol-2 RTDE client at 500 Hz with the monitor's recipe, its socket
+    non-blocking (for the epoll loop)."""
+    client = RtdeClient(host, port, timeout).subscribe(RECIPE)
+    if client.types != TYPES:
+        client.close()
+        raise ConnectionError(f"unexpected output types {client.types}")
+    client.sock.setblocking(False)
+    return client
 
 
 @dataclass
@@ -191,12 +170,13 @@ class Monitor:
 
     def _connect(self, s: _Stream) -> None:
         try:
-            s.sock = subscribe(s.host, s.port)
+            client = subscribe(s.host, s.port)
         except OSError:
             s.sock = None
             s.retry_at = time.monotonic() + 0.5
             return
-        s.buf = b""
+        s.sock = client.sock
+        s.buf = bytes(client.buf)  # what came after the start's reply
         s.last_t = s.last_ts = None
         self.by_fd[s.sock.fileno()] = s
         self.ep.register(s.sock.fileno(), select.EPOLLIN)

@@ -35,12 +35,12 @@ from rtde_emu.protocol import primary
 from tests.fuzz.harness import (
     Emulator,
     MonitorProcess,
-    PrimaryListener,
     build_reference,
     claim_address,
-    kill_process,
     wait_port,
 )
+from tests.support.launcher import stop_process
+from tests.support.primary import PrimaryListener
 
 DELIVERY_TIMEOUT_S = 60.0
 POSES = ("[0.4, -1.3, 1.3, -1.6, -1.6, 0.3]", "[-0.4, -1.8, 1.8, -1.6, -1.6, -0.3]")
@@ -101,7 +101,7 @@ class Run:
         for proc in (self.monitor.process, self.dashboard_monitor.process, self.reference,
                      self.emu.process):  # fmt: skip
             if proc is not None and proc.poll() is None:
-                kill_process(proc)
+                stop_process(proc)
 
     # ------------------------------------------------------------------ probes
     def start_probes(self, delivery: bool = True) -> None:
@@ -210,7 +210,7 @@ class Run:
             before_stop()
         code, exit_s = self.emu.stop()
         if self.reference is not None:
-            kill_process(self.reference)
+            stop_process(self.reference)
         self.ref_claim.release()
         return {
             "load_start": self.load_at_start,

@@ -24,14 +24,10 @@ from rtde_emu.controller.controller import Controller
 from rtde_emu.physics.kinematic_plant import KinematicPlant
 from rtde_emu.protocol import primary
 from rtde_emu.server.limits import PORT_LIMITS
-from tests.fuzz.harness import (
-    Emulator,
-    PrimaryListener,
-    read_rtde,
-    rtde_packet,
-    rtde_request,
-)
+from tests.fuzz.harness import Emulator, read_rtde
 from tests.fuzz.inputs import _wait_delivered
+from tests.support.primary import PrimaryListener
+from tests.support.rtde import RtdeClient, packet, request
 
 ARGS = ["--physics", "kinematic", "--no-camera", "--quiet"]
 
@@ -111,12 +107,7 @@ def test_connect_send_close_loses_no_script_with_the_arm_moving(robot: Emulator)
     streams = []
     try:
         for _ in range(3):  # RTDE clients streaming at 500 Hz meanwhile
-            s = socket.create_connection((robot.host, 30004), timeout=5)
-            buf = bytearray()
-            rtde_request(s, buf, "V", b"\x00\x02")
-            rtde_request(s, buf, "O", struct.pack(">d", 500.0) + b"timestamp,actual_q")
-            rtde_request(s, buf, "S")
-            streams.append(s)
+            streams.append(RtdeClient(robot.host).subscribe(["timestamp", "actual_q"]))
         names = []
         for k in range(45):
             port = (30001, 30002, 30003)[k % 3]
@@ -137,8 +128,8 @@ def test_connect_send_close_loses_no_script_with_the_arm_moving(robot: Emulator)
         assert sorted(set(names) - started) == [], "connect-send-close scripts vanished"
     finally:
         listener.close()
-        for s in streams:
-            s.close()
+        for stream in streams:
+            stream.close()
         with socket.create_connection((robot.host, 30003), timeout=5) as s:
             s.sendall(b"stopj(2.0)\n")
 
@@ -222,12 +213,12 @@ def test_a_dashboard_flood_does_not_keep_another_client_waiting(robot: Emulator)
 def test_non_finite_slider_values_are_refused_end_to_end(robot: Emulator) -> None:
     with socket.create_connection((robot.host, 30004), timeout=5) as s:
         buf = bytearray()
-        rtde_request(s, buf, "V", b"\x00\x02")
-        recipe = rtde_request(s, buf, "I", b"speed_slider_mask,speed_slider_fraction")[0]
+        request(s, "V", b"\x00\x02", buf=buf)
+        recipe = request(s, "I", b"speed_slider_mask,speed_slider_fraction", buf=buf)[0]
         assert recipe == 1
 
         def send(fraction: float) -> None:
-            s.sendall(rtde_packet("U", bytes([recipe]) + struct.pack(">Id", 1, fraction)))
+            s.sendall(packet("U", bytes([recipe]) + struct.pack(">Id", 1, fraction)))
             time.sleep(0.1)
 
         def fraction() -> float:
