@@ -1,6 +1,6 @@
 """``rtde-emu fleet``: N robots on consecutive addresses, one table, stopped together.
 
-The fleet runs on a locked block of 127.0.1.x (tests.robot_checks.claimed_block).
+The fleet runs on a locked block of 127.0.1.x (tests.support.launcher.claimed_block).
 """
 
 from __future__ import annotations
@@ -18,7 +18,8 @@ import pytest
 
 from rtde_emu.fleet import addresses, parse_args, robot_list, table
 from tests.e2e.conftest import ROOT
-from tests.robot_checks import claimed_block, dashboard, ports_free
+from tests.support.dashboard import ask
+from tests.support.launcher import claimed_block, ports_free
 
 
 def _start_fleet(
@@ -158,8 +159,8 @@ def _run_and_stop_a_fleet(tmp_path: Path, hosts: list[str], sig: signal.Signals)
             (i + 1, models[i % 2], h) for i, h in enumerate(hosts)
         ]
         for i, host in enumerate(hosts):  # --cold-boot and each robot's model reached it
-            assert dashboard(host, "robotmode")[1] == "Robotmode: POWER_OFF"
-            assert dashboard(host, "get robot model")[1] == models[i % 2].removesuffix("e")
+            assert ask(host, "robotmode") == ["Robotmode: POWER_OFF"]
+            assert ask(host, "get robot model") == [models[i % 2].removesuffix("e")]
         pids = [int(pid) for *_, pid in rows]
         proc.send_signal(sig)
         assert proc.wait(timeout=20) == 0

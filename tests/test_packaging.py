@@ -26,7 +26,8 @@ from pathlib import Path
 import pytest
 
 from rtde_emu.testing import claim_host
-from tests.robot_checks import camera_jpeg, dashboard, ur_rtde_moves_the_arm, wait_for_banner
+from tests.robot_checks import camera_jpeg, ur_rtde_moves_the_arm, wait_for_banner
+from tests.support.dashboard import Dashboard
 
 pytestmark = pytest.mark.e2e
 
@@ -176,7 +177,7 @@ def test_python_m_serves_the_dashboard_and_the_camera(
     venv: Path, start: Callable[..., str]
 ) -> None:
     host = start(str(venv / "bin" / "python"), "-m", "rtde_emu")
-    greeting, mode = dashboard(host, "robotmode")
-    assert greeting == "Connected: Universal Robots Dashboard Server"
-    assert mode == "Robotmode: RUNNING"
+    with Dashboard(host, timeout=5) as db:
+        assert db.greeting == b"Connected: Universal Robots Dashboard Server\n"
+        assert db.ask("robotmode") == "Robotmode: RUNNING"
     assert camera_jpeg(host) == (640, 480)  # the render worker found the packaged scene too

@@ -28,14 +28,10 @@ from pathlib import Path
 
 import pytest
 
-from rtde_emu.testing import claim_host
-from tests.robot_checks import (
-    GREETING,
-    camera_jpeg,
-    claimed_block,
-    dashboard,
-    ur_rtde_moves_the_arm,
-)
+from tests.robot_checks import camera_jpeg, ur_rtde_moves_the_arm
+from tests.support.dashboard import ask
+from tests.support.launcher import claim_host, claimed_block, greets
+from tests.support.polling import until
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -253,18 +249,11 @@ def image(engine: Engine, base: str) -> str:
 
 
 def _wait_for_greeting(host: str, timeout: float = 60) -> float:
-    import socket
-
     t0 = time.monotonic()
-    while time.monotonic() - t0 < timeout:
-        try:
-            with socket.create_connection((host, 29999), timeout=1) as s:
-                s.settimeout(2)
-                if s.recv(64) == GREETING:
-                    return time.monotonic() - t0
-        except OSError:
-            time.sleep(0.05)
-    raise AssertionError(f"no dashboard greeting on {host} within {timeout} s")
+    assert until(lambda: greets(host), timeout, 0.05), (
+        f"no dashboard greeting on {host} within {timeout} s"
+    )
+    return time.monotonic() - t0
 
 
 def test_image_runs_unprivileged_with_the_dashboard_health_check(
@@ -317,7 +306,7 @@ def test_container_on_host_network_serves_ur_rtde_the_dashboard_and_the_camera(
     _figure(f"start-up in the container (podman run to dashboard greeting): {started - t0:.2f} s")
 
     ur_rtde_moves_the_arm(host)
-    assert dashboard(host, "robotmode", "PolyscopeVersion")[1] == "Robotmode: RUNNING"
+    assert ask(host, "robotmode", "PolyscopeVersion")[0] == "Robotmode: RUNNING"
     assert camera_jpeg(host) == (640, 480)
     _figure(f"{host}: ur_rtde moveJ ok, dashboard ok, camera 640x480 JPEG ok")
 
@@ -345,7 +334,7 @@ def test_compose_runs_one_robot_on_the_chosen_address(
     engine.projects.append((file, project, env))
     engine.compose(file, project, "up", "-d", env=env)
     _wait_for_greeting(host)
-    assert dashboard(host, "robotmode")[1] == "Robotmode: RUNNING"
+    assert ask(host, "robotmode") == ["Robotmode: RUNNING"]
     engine("healthcheck", "run", f"{project}_robot_1")
     engine.compose(file, project, "down", "-t", "5", env=env)
     assert project not in engine("ps", "-a", "--format", "{{.Names}}").stdout
@@ -395,7 +384,7 @@ def _classroom(engine: Engine, image: str, tmp_path: Path, hosts: list[str]) -> 
         f"{time.monotonic() - t0:.1f} s"
     )
     for host in hosts:
-        assert dashboard(host, "robotmode")[1] == "Robotmode: RUNNING"
+        assert ask(host, "robotmode") == ["Robotmode: RUNNING"]
     ur_rtde_moves_the_arm(hosts[1])
     for i in (1, 2, 3):
         engine("healthcheck", "run", f"{project}_ur3e-{i}_1")

@@ -3,22 +3,29 @@
 Real clients hard-code the robot's ports, so each robot gets its own 127.0.0.N address,
 claimed with a lock file so that parallel workers and other test runs never share one. The
 fixtures below are the plugin's ``ur_robot`` / ``ur_robot_factory`` under the names these
-tests use; a failing test's report carries the robot's log.
+tests use; a failing test's report carries the robot's log. The clients and the launcher are
+the test kit's (``tests/support``).
 """
 
 from __future__ import annotations
 
-import subprocess
-import sys
-import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
 
-from rtde_emu.testing import RobotOptions, URRobot, claim_host
-from rtde_emu.testing import start_robot as _start
+from tests.support.launcher import (
+    RobotDidNotStart,
+    RobotOptions,
+    URRobot,
+    claim_host,
+    spawn,
+    stop_process,
+    wait_serving,
+)
+from tests.support.launcher import start_robot as _start
+from tests.support.polling import until as until  # re-exported: e2e tests import it from here
 
 ROOT = Path(__file__).resolve().parents[2]
 Robot = URRobot
@@ -42,33 +49,19 @@ def polyscope_x_robot(log_dir: Path, version: str, api_port: int, *args: str) ->
     claim = claim_host()
     log = log_dir / "rtde-emu.log"
     programs = Path("/tmp/urcl/tests/resources")
-    cmd = [sys.executable, "-m", "rtde_emu", "--host", claim.host, "--robot", "ur5e",
-           "--polyscope-version", version, "--robot-api-port", str(api_port),
-           "--remote-control-disabled", "--no-camera", *args]  # fmt: skip
+    cmd = ["--host", claim.host, "--robot", "ur5e", "--polyscope-version", version,
+           "--robot-api-port", str(api_port), "--remote-control-disabled", "--no-camera",
+           *args]  # fmt: skip
     if programs.is_dir():
         cmd += ["--programs", str(programs)]
-    with log.open("wb") as out:
-        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT)
+    proc = spawn(cmd, log_path=log)
     try:
-        deadline = time.monotonic() + 60
-        while b"Ctrl-C to stop" not in log.read_bytes():
-            assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
-            time.sleep(0.05)
+        if not wait_serving(proc, [], log_path=log):  # no dashboard: the banner alone
+            raise RobotDidNotStart(f"PolyScope X {version} did not start:\n{log.read_text()}")
         yield claim.host
     finally:
-        proc.terminate()
-        proc.wait(10)
+        stop_process(proc, timeout=10)
         claim.release()
-
-
-def until(check: Callable[[], bool], timeout: float = 10.0) -> bool:
-    """Poll ``check`` every 20 ms until it holds (True) or ``timeout`` seconds pass (False)."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if check():
-            return True
-        time.sleep(0.02)
-    return False
 
 
 def start_robot(log_dir: Path, *args: str) -> URRobot:

@@ -13,7 +13,9 @@ from collections.abc import Callable
 import pytest
 
 from rtde_emu.physics.robots import robot_model
-from tests.e2e.conftest import Robot, until
+from tests.e2e.conftest import Robot
+from tests.support import dashboard
+from tests.support.polling import until
 
 pytestmark = pytest.mark.e2e
 
@@ -54,10 +56,10 @@ def test_ur_rtde_moves_and_picks_with_a_bigger_arm(
 
     arm = robot_model(model)
     robot = emulator("--robot", model, "--gripper-activated")
-    with socket.create_connection((robot.host, 29999), timeout=5) as dash:
-        dash.recv(256)
-        assert _line(dash, "get robot model") == arm.dashboard_model
-        assert _line(dash, "get serial number") == arm.serial_number
+    assert dashboard.ask(robot.host, "get robot model", "get serial number") == [
+        arm.dashboard_model,
+        arm.serial_number,
+    ]
     ctrl = rtde_control.RTDEControlInterface(robot.host)
     recv = rtde_receive.RTDEReceiveInterface(robot.host)
     try:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import io
 import json
 import socket
-import time
 import urllib.error
 import urllib.request
 from collections.abc import Callable
@@ -15,6 +14,8 @@ import pytest
 from PIL import Image
 
 from tests.e2e.conftest import Robot
+from tests.support.dashboard import Dashboard
+from tests.support.polling import until
 
 pytestmark = pytest.mark.e2e
 
@@ -42,15 +43,6 @@ def _red(img: np.ndarray) -> int:
     return int(((img[..., 0] > 150) & (img[..., 1] < 80) & (img[..., 2] < 80)).sum())
 
 
-def _wait(cond: Callable[[], bool], seconds: float) -> bool:
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(0.1)
-    return False
-
-
 def test_camera_jpeg_decodes_is_not_blank_and_changes_when_the_arm_moves(robot: Robot) -> None:
     home = _image(robot.host)
     assert home.std() > 10
@@ -65,7 +57,7 @@ def test_camera_jpeg_decodes_is_not_blank_and_changes_when_the_arm_moves(robot: 
         pose = w["robot"]["actual_TCP_pose"]
         return bool(np.allclose(pose[:3], [0.049, -0.30, 0.15], atol=1e-3))
 
-    assert _wait(arrived, 15.0)
+    assert until(arrived, 15.0)
     assert _red(_image(robot.host)) > 2000  # the red cube below the camera
     status, body, ctype = _get(robot.host, "/getcamerasettings")
     assert status == 200 and ctype == "application/json"
@@ -83,14 +75,12 @@ def test_without_gl_the_camera_answers_503_and_the_robot_still_runs(
     status, body, _ = _get(robot.host, "/current.jpg?type=color")
     assert status == 503
     assert b"wrist camera unavailable: no OpenGL" in body
-    assert _wait(lambda: "rtde-emu: warning: wrist camera off" in robot.log(), 5.0)
+    assert until(lambda: "rtde-emu: warning: wrist camera off" in robot.log(), 5.0)
     warnings = [ln for ln in robot.log().splitlines() if "wrist camera off" in ln]
     assert len(warnings) == 1
     assert _get(robot.host, "/world")[0] == 200
-    with socket.create_connection((robot.host, 29999), timeout=2) as s:
-        s.recv(256)
-        s.sendall(b"robotmode\n")
-        assert s.recv(256) == b"Robotmode: RUNNING\n"
+    with Dashboard(robot.host) as db:
+        assert db.raw("robotmode") == b"Robotmode: RUNNING\n"
 
 
 def _children(pid: int) -> list[int]:
@@ -124,13 +114,9 @@ def test_http_runs_in_its_own_process_and_comes_back_when_it_dies(robot: Robot) 
         except OSError:
             return False
 
-    assert _wait(world_answers, 20)
+    assert until(world_answers, 20)
     (again,) = [c for c in _children(robot.process.pid) if "http_process" in _cmdline(c)]
     assert again != http_pid
     # the robot itself never noticed: its dashboard and stream kept going
-    with socket.create_connection((robot.host, 29999), timeout=5) as s:
-        f = s.makefile("rwb")
-        f.readline()
-        f.write(b"robotmode\n")
-        f.flush()
-        assert f.readline() == b"Robotmode: RUNNING\n"
+    with Dashboard(robot.host) as db:
+        assert db.raw("robotmode") == b"Robotmode: RUNNING\n"

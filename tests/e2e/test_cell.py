@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 import math
 import re
-import socket
 import subprocess
 import sys
 import time
@@ -17,8 +16,9 @@ from pathlib import Path
 
 import pytest
 
-from rtde_emu.testing import claim_host
 from tests.e2e.conftest import ROOT
+from tests.support import dashboard
+from tests.support.launcher import RobotDidNotStart, claim_host, spawn, stop_process, wait_serving
 
 pytestmark = pytest.mark.e2e
 
@@ -37,10 +37,7 @@ class RunningCell:
             return json.load(r)  # type: ignore[no-any-return]
 
     def dashboard(self, host: str, line: str) -> str:
-        with socket.create_connection((host, 29999), timeout=5) as s:
-            s.recv(256)
-            s.sendall(line.encode() + b"\n")
-            return s.recv(256).decode().strip()
+        return dashboard.ask(host, line)[0]
 
 
 @pytest.fixture
@@ -56,26 +53,15 @@ def cell(tmp_path: Path) -> Iterator[RunningCell]:
     cell_file = tmp_path / "cell.toml"
     cell_file.write_text(text)
     log = tmp_path / "cell.log"
-    with log.open("wb") as out:
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "rtde_emu", "cell", str(cell_file), "--no-camera"],
-            stdout=out, stderr=subprocess.STDOUT, cwd=tmp_path,
-        )  # fmt: skip
+    proc = spawn(["cell", str(cell_file), "--no-camera"], log_path=log, cwd=tmp_path)
     try:
-        deadline = time.monotonic() + 60
-        while log.read_bytes().count(b"Ctrl-C to stop") < 2:
-            assert proc.poll() is None, log.read_text()
-            assert time.monotonic() < deadline, log.read_text()
-            time.sleep(0.1)
+        if not wait_serving(proc, hosts, log_path=log, ready_lines=2):  # a banner an arm
+            raise RobotDidNotStart(f"the cell did not start:\n{log.read_text()}")
         for c in claims:
             c.release()  # the cell holds the ports now
         yield RunningCell(proc, log, hosts)
     finally:
-        proc.terminate()
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        stop_process(proc, timeout=10)
         for c in claims:
             c.release()
 

@@ -12,6 +12,7 @@ from collections.abc import Callable
 import pytest
 
 from tests.e2e.conftest import ROOT, Robot, next_host
+from tests.support.dashboard import Dashboard
 
 pytestmark = pytest.mark.e2e
 
@@ -65,12 +66,8 @@ def test_taken_port_gives_one_line_error_and_nonzero_exit() -> None:
 
 
 def test_cold_boot_starts_powered_off(cold_robot: Robot) -> None:
-    with socket.create_connection((cold_robot.host, 29999), timeout=2) as s:
-        f = s.makefile("rwb")
-        f.readline()
-        f.write(b"robotmode\n")
-        f.flush()
-        assert f.readline() == b"Robotmode: POWER_OFF\n"
+    with Dashboard(cold_robot.host) as db:
+        assert db.raw("robotmode") == b"Robotmode: POWER_OFF\n"
 
 
 def test_default_address_is_loopback() -> None:

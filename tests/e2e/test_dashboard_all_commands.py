@@ -6,7 +6,6 @@ to the table without a check here fails the test.
 
 from __future__ import annotations
 
-import socket
 import subprocess
 import sys
 import time
@@ -20,6 +19,9 @@ from rtde_emu.protocol import primary as p
 from rtde_emu.protocol.dashboard import COMMANDS
 from rtde_emu.state import SOFTWARE_BUILD_DATE, SOFTWARE_VERSION, SafetyMode, SafetyStatusBit
 from tests.e2e.conftest import Robot
+from tests.support.dashboard import Dashboard
+from tests.support.polling import until
+from tests.support.primary import PrimaryListener
 
 pytestmark = [pytest.mark.e2e, pytest.mark.timeout(180)]
 
@@ -33,30 +35,27 @@ NOT_REMOTE = (
 )
 
 
-class Dashboard:
+class TableWalk:
+    """The walk's dashboard connection: replies byte for byte, and every command of the table
+    it asked noted (``name``: the command, where the line carries an argument)."""
+
     def __init__(self, host: str, asked: set[str] | None = None) -> None:
-        self.sock = socket.create_connection((host, 29999), timeout=10)
-        self.file = self.sock.makefile("rb")
-        assert self.file.readline() == b"Connected: Universal Robots Dashboard Server\n"
+        self.dashboard = Dashboard(host)
+        self.file = self.dashboard.file
         self.asked: set[str] = asked if asked is not None else set()
 
     def raw(self, line: str) -> bytes:
-        self.sock.sendall(line.encode() + b"\n")
-        return self.file.readline()
+        return self.dashboard.raw(line)
 
     def ask(self, line: str, name: str | None = None) -> bytes:
         self.asked.add(name or line)
         return self.raw(line)
 
-    def wait_for(self, line: str, want: bytes, timeout_s: float = 10.0) -> None:
-        deadline = time.monotonic() + timeout_s
-        while (got := self.raw(line)) != want:
-            assert time.monotonic() < deadline, f"{line!r}: still {got!r}"
-            time.sleep(0.05)
+    def wait_for(self, line: str, want: str, timeout: float = 10.0) -> None:
+        self.dashboard.wait_for(line, want, timeout)
 
     def close(self) -> None:
-        self.file.close()
-        self.sock.close()
+        self.dashboard.close()
 
 
 def test_every_dashboard_command_replies_as_on_the_real_controller(
@@ -72,7 +71,7 @@ def test_every_dashboard_command_replies_as_on_the_real_controller(
     (progs / "cell.installation").write_text("installation\n")
     (progs / "support").mkdir()
     robot = emulator("--programs", str(progs))
-    db = Dashboard(robot.host)
+    db = TableWalk(robot.host)
     try:
         maj, mnr, bug, build = SOFTWARE_VERSION
         # information
@@ -108,7 +107,7 @@ def test_every_dashboard_command_replies_as_on_the_real_controller(
         assert db.ask("running") == b"Program running: true\n"
         assert db.ask("programState") == b"PLAYING slow.urp\n"
         assert db.ask("pause") == b"Pausing program\n"
-        db.wait_for("programState", b"PAUSED slow.urp\n")
+        db.wait_for("programState", "PAUSED slow.urp")
         assert db.raw("running") == b"Program running: true\n"  # paused is still running
         assert db.ask("play") == b"Starting program\n"
         assert db.ask("programState") == b"PLAYING slow.urp\n"
@@ -150,22 +149,22 @@ def test_every_dashboard_command_replies_as_on_the_real_controller(
         assert db.raw("emu protective stop") == b"Protective stop triggered\n"
         assert db.raw("safetystatus") == b"Safetystatus: PROTECTIVE_STOP\n"
         assert db.ask("unlock protective stop") == CANNOT_UNLOCK
-        db.wait_for("unlock protective stop", b"Protective stop releasing\n", timeout_s=20)
+        db.wait_for("unlock protective stop", "Protective stop releasing", 20)
         assert db.raw("safetystatus") == b"Safetystatus: NORMAL\n"
         assert db.ask("power off") == b"Powering off\n"
         assert db.raw("robotmode") == b"Robotmode: POWER_OFF\n"
         assert db.ask("power on") == b"Powering on\n"
-        db.wait_for("robotmode", b"Robotmode: IDLE\n")
+        db.wait_for("robotmode", "Robotmode: IDLE")
         assert db.ask("brake release") == b"Brake releasing\n"
-        db.wait_for("robotmode", b"Robotmode: RUNNING\n")
+        db.wait_for("robotmode", "Robotmode: RUNNING")
         assert db.ask("restart safety") == b"Restarting safety\n"
-        db.wait_for("robotmode", b"Robotmode: POWER_OFF\n")
+        db.wait_for("robotmode", "Robotmode: POWER_OFF")
         # unknown commands, then the session commands
         assert db.raw("setUserRole OPERATOR") == b"could not understand: 'setUserRole OPERATOR'\n"
         assert db.ask("quit") == b"Disconnected\n"
         assert db.file.readline() == b""  # the server closed the connection
         db.close()
-        db = Dashboard(robot.host, db.asked)
+        db = TableWalk(robot.host, db.asked)
         assert db.ask("shutdown") == b"Shutting down\n"
         robot.process.wait(timeout=20)
         on_e_series = {n for n, spec in COMMANDS.items() if spec.since is not None}
@@ -197,13 +196,6 @@ def test_remote_only_commands_are_refused_in_local_control(
         db.close()
 
 
-def _until(cond: Callable[[], bool], what: str, timeout_s: float = 10.0) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not cond():
-        assert time.monotonic() < deadline, what
-        time.sleep(0.02)
-
-
 def _fault_cli(host: str, *args: str) -> tuple[int, str]:
     proc = subprocess.run(
         [sys.executable, "-m", "rtde_emu", "fault", "--host", host, *args],
@@ -212,21 +204,6 @@ def _fault_cli(host: str, *args: str) -> tuple[int, str]:
         check=False,
     )
     return proc.returncode, proc.stdout.decode().strip()
-
-
-class PrimaryReader:
-    def __init__(self, host: str) -> None:
-        self.sock = socket.create_connection((host, 30001), timeout=5)
-        self.parser = p.PrimaryParser()
-
-    def until(self, pred: Callable[[p.PrimaryMessage], bool], timeout_s: float = 10.0) -> None:
-        deadline = time.monotonic() + timeout_s
-        while True:
-            assert time.monotonic() < deadline, "primary message not seen"
-            self.parser.receive_data(self.sock.recv(65536))
-            while (ev := self.parser.next_event()) is not p.NEED_DATA:
-                if pred(ev):  # type: ignore[arg-type]
-                    return
 
 
 def _mode_data(m: p.PrimaryMessage) -> dict[str, object]:
@@ -242,17 +219,21 @@ def test_injected_faults_reach_rtde_primary_and_dashboard_and_drop_connections(
     import rtde_receive
 
     r = rtde_receive.RTDEReceiveInterface(robot.host)
-    prim = PrimaryReader(robot.host)
+    prim = PrimaryListener(robot.host, states=True)  # the states carry isEmergencyStopped
     db = Dashboard(robot.host)
     try:
         estop = int(SafetyMode.ROBOT_EMERGENCY_STOP)
         assert _fault_cli(robot.host, "emergency-stop") == (0, "Emergency stop triggered")
-        _until(lambda: r.getSafetyMode() == estop, "RTDE safety_mode")
+        assert until(lambda: r.getSafetyMode() == estop), "RTDE safety_mode"
         assert r.getSafetyStatusBits() & SafetyStatusBit.ROBOT_EMERGENCY_STOPPED
         assert db.raw("safetystatus") == b"Safetystatus: ROBOT_EMERGENCY_STOP\n"
         assert db.raw("robotmode") == b"Robotmode: POWER_OFF\n"
-        prim.until(lambda m: isinstance(m, p.SafetyModeMessage) and m.safety_mode == estop)
-        prim.until(lambda m: _mode_data(m).get("isEmergencyStopped") is True)
+        assert prim.next(lambda m: isinstance(m, p.SafetyModeMessage) and m.safety_mode == estop), (
+            "e-stop safety mode on 30001"
+        )
+        assert prim.next(lambda m: _mode_data(m).get("isEmergencyStopped") is True), (
+            "isEmergencyStopped on 30001"
+        )
         assert db.raw("power on") == b"Powering on\n"
         assert db.raw("robotmode") == b"Robotmode: POWER_OFF\n"  # refused while e-stopped
         assert _fault_cli(robot.host, "emergency-release") == (0, "Emergency stop released")
@@ -261,26 +242,30 @@ def test_injected_faults_reach_rtde_primary_and_dashboard_and_drop_connections(
             "Failed to execute: emu emergency release",
         )
         assert db.raw("safetystatus") == b"Safetystatus: NORMAL\n"
-        prim.until(lambda m: isinstance(m, p.SafetyModeMessage) and m.safety_mode == 1)
+        assert prim.next(lambda m: isinstance(m, p.SafetyModeMessage) and m.safety_mode == 1), (
+            "normal safety mode on 30001 after the release"
+        )
         # safeguard stop: the arm stays powered
         assert db.raw("power on") == b"Powering on\n"
         assert db.raw("brake release") == b"Brake releasing\n"
-        _until(lambda: db.raw("robotmode") == b"Robotmode: RUNNING\n", "RUNNING again")
+        db.wait_for("robotmode", "Robotmode: RUNNING")
         assert db.raw("emu safeguard stop door open") == b"Safeguard stop triggered\n"
-        _until(lambda: r.getSafetyMode() == int(SafetyMode.SAFEGUARD_STOP), "safeguard on RTDE")
+        assert until(lambda: r.getSafetyMode() == int(SafetyMode.SAFEGUARD_STOP)), (
+            "safeguard on RTDE"
+        )
         assert r.getSafetyStatusBits() & SafetyStatusBit.SAFEGUARD_STOPPED
         assert r.getRobotMode() == 7  # RUNNING
         assert db.raw("emu safeguard reset") == b"Safeguard stop reset\n"
-        _until(lambda: r.getSafetyMode() == int(SafetyMode.NORMAL), "safeguard reset on RTDE")
+        assert until(lambda: r.getSafetyMode() == int(SafetyMode.NORMAL)), "safeguard reset on RTDE"
         # dropped connection: the RTDE client notices and can reconnect
         assert _fault_cli(robot.host, "drop-connections", "rtde") == (0, "Dropped 1 connections")
-        _until(lambda: not r.isConnected(), "ur_rtde noticed the drop")
+        assert until(lambda: not r.isConnected()), "ur_rtde noticed the drop"
         assert db.raw("emu drop connections nonsense") == (
             b"Failed to execute: emu drop connections nonsense\n"
         )
         assert db.raw("robotmode") == b"Robotmode: RUNNING\n"  # the asking dashboard stays
         assert r.reconnect()
-        _until(lambda: r.getSafetyMode() == int(SafetyMode.NORMAL), "data after reconnect")
+        assert until(lambda: r.getSafetyMode() == int(SafetyMode.NORMAL)), "data after reconnect"
         # delayed RTDE stream: packages stop for the stall, then resume with fresh data
         # the stall began before the CLI returned; the two reads lie well inside its 0.8 s
         # (longer stalls end ur_rtde's receive connection)
@@ -289,9 +274,9 @@ def test_injected_faults_reach_rtde_primary_and_dashboard_and_drop_connections(
         frozen = r.getTimestamp()
         time.sleep(0.2)
         assert r.getTimestamp() == frozen  # nothing arrives during the stall
-        _until(lambda: r.getTimestamp() > frozen + 0.5, "RTDE resumed after the stall")
+        assert until(lambda: r.getTimestamp() > frozen + 0.5), "RTDE resumed after the stall"
         assert db.raw("emu delay rtde 0") == b"Failed to execute: emu delay rtde 0\n"
     finally:
         r.disconnect()
-        prim.sock.close()
+        prim.close()
         db.close()

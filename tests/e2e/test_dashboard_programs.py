@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import gzip
 import socket
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -12,23 +11,10 @@ import pytest
 
 from rtde_emu.protocol import primary as p
 from tests.e2e.conftest import Robot
+from tests.support.dashboard import Dashboard
+from tests.support.primary import PrimaryListener
 
 pytestmark = [pytest.mark.e2e, pytest.mark.timeout(120)]
-
-
-class Dashboard:
-    def __init__(self, host: str) -> None:
-        self.sock = socket.create_connection((host, 29999), timeout=5)
-        self.file = self.sock.makefile("rb")
-        assert self.file.readline() == b"Connected: Universal Robots Dashboard Server\n"
-
-    def ask(self, line: str) -> str:
-        self.sock.sendall(line.encode() + b"\n")
-        return self.file.readline().decode().rstrip("\n")
-
-    def close(self) -> None:
-        self.file.close()
-        self.sock.close()
 
 
 def test_load_play_pause_stop_from_the_programs_folder(
@@ -42,33 +28,23 @@ def test_load_play_pause_stop_from_the_programs_folder(
     )
     robot = emulator("--programs", str(progs))
     db = Dashboard(robot.host)
-    prim = socket.create_connection((robot.host, 30001), timeout=5)
+    prim = PrimaryListener(robot.host)
     try:
         assert db.ask("load wave.urp") == "Loading program: wave.urp"
         assert db.ask("programState") == "STOPPED wave.urp"
         assert db.ask("play") == "Starting program"
         assert db.ask("programState") == "PLAYING wave.urp"
         assert db.ask("pause") == "Pausing program"
-        deadline = time.monotonic() + 10
-        while db.ask("programState") != "PAUSED wave.urp":
-            assert time.monotonic() < deadline
-            time.sleep(0.05)
+        db.wait_for("programState", "PAUSED wave.urp")
         assert db.ask("play") == "Starting program"
         assert db.ask("stop") == "Stopped"
         assert db.ask("programState") == "STOPPED wave.urp"
-        parser = p.PrimaryParser()
-        seen: list[p.PrimaryMessage] = []
-        deadline = time.monotonic() + 10
-        while not any(
-            isinstance(m, p.KeyMessage) and m.title == "PROGRAM_XXX_STOPPED" for m in seen
-        ):
-            assert time.monotonic() < deadline
-            parser.receive_data(prim.recv(65536))
-            while (ev := parser.next_event()) is not p.NEED_DATA:
-                seen.append(ev)  # type: ignore[arg-type]
+        assert prim.wait_for(
+            lambda m: isinstance(m, p.KeyMessage) and m.title == "PROGRAM_XXX_STOPPED", 10
+        ), "no PROGRAM_XXX_STOPPED on 30001"
         robot_msgs = [
             (type(m).__name__, getattr(m, "title", ""), m.text)  # type: ignore[union-attr]
-            for m in seen
+            for m in prim.messages
             if isinstance(m, p.KeyMessage | p.TextMessage)
         ]
         assert robot_msgs == [
@@ -102,7 +78,7 @@ def test_a_gzip_urp_with_the_external_control_node_runs_the_drivers_script(
     port = driver.getsockname()[1]
     robot = emulator("--programs", str(progs), "--external-control", f"127.0.0.1:{port}")
     db = Dashboard(robot.host)
-    prim = socket.create_connection((robot.host, 30001), timeout=5)
+    prim = PrimaryListener(robot.host)
     try:
         assert db.ask("load /ursim/programs/external_control.urp") == (
             "Loading program: /ursim/programs/external_control.urp"
@@ -114,15 +90,9 @@ def test_a_gzip_urp_with_the_external_control_node_runs_the_drivers_script(
             assert conn.recv(100) == b"request_program\n"
             conn.sendall(b'textmsg("driver script running")\nsleep(0.2)\n')
             assert db.file.readline() == b"Starting program\n"
-            parser = p.PrimaryParser()
-            texts: list[str] = []
-            deadline = time.monotonic() + 10
-            while "driver script running" not in texts:
-                assert time.monotonic() < deadline
-                parser.receive_data(prim.recv(65536))
-                while (ev := parser.next_event()) is not p.NEED_DATA:
-                    if isinstance(ev, p.TextMessage):
-                        texts.append(ev.text)
+            assert prim.wait_for(
+                lambda m: isinstance(m, p.TextMessage) and m.text == "driver script running", 10
+            ), "the driver's script said nothing on 30001"
         assert db.ask("programState") in (
             "PLAYING external_control.urp",
             "STOPPED external_control.urp",

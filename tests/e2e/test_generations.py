@@ -16,12 +16,13 @@ import struct
 import time
 import urllib.error
 import urllib.request
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 import pytest
 
 from rtde_emu.__main__ import parse_args
 from tests.e2e.conftest import Robot, polyscope_x_robot
+from tests.support.polling import until
 
 pytestmark = [
     pytest.mark.e2e,
@@ -162,13 +163,6 @@ def _api(host: str, method: str, path: str, body: object = None) -> tuple[int, o
             return exc.code, json.loads(exc.read() or b"null")
 
 
-def _until(cond: Callable[[], bool], timeout: float = 10.0) -> None:
-    deadline = time.monotonic() + timeout
-    while not cond():
-        assert time.monotonic() < deadline, "timed out"
-        time.sleep(0.05)
-
-
 def test_polyscope_x_has_no_dashboard_server(px: str) -> None:
     with pytest.raises(ConnectionRefusedError):
         socket.create_connection((px, 29999), timeout=2).close()
@@ -187,11 +181,11 @@ def test_robot_api_openapi_and_state(px: str) -> None:
 def test_robot_api_power_cycle(px: str) -> None:
     mode = lambda: _api(px, "GET", "/robotstate/v1/robotmode")[1]["mode"]  # type: ignore[index]  # noqa: E731
     assert _api(px, "PUT", "/robotstate/v1/state", {"action": "POWER_OFF"})[0] == 200
-    _until(lambda: mode() == "POWER_OFF")
+    assert until(lambda: mode() == "POWER_OFF"), "robot mode POWER_OFF"
     assert _api(px, "PUT", "/robotstate/v1/state", {"action": "POWER_ON"})[0] == 200
-    _until(lambda: mode() == "IDLE")
+    assert until(lambda: mode() == "IDLE"), "robot mode IDLE"
     assert _api(px, "PUT", "/robotstate/v1/state", {"action": "BRAKE_RELEASE"})[0] == 200
-    _until(lambda: mode() == "RUNNING")
+    assert until(lambda: mode() == "RUNNING"), "robot mode RUNNING"
     assert _api(px, "PUT", "/robotstate/v1/state", {"action": "JUMP"})[0] == 400
 
 
@@ -226,13 +220,13 @@ def test_robot_api_programs_upload_load_play_and_download(px: str) -> None:
     )
     state = lambda: _api(px, "GET", "/program/v1/state")[1]["state"]  # type: ignore[index]  # noqa: E731
     assert _api(px, "PUT", "/program/v1/state", {"action": "play"})[0] == 200
-    _until(lambda: state() == "PLAYING")
+    assert until(lambda: state() == "PLAYING"), "program state PLAYING"
     assert _api(px, "PUT", "/program/v1/state", {"action": "pause"})[0] == 200
-    _until(lambda: state() == "PAUSED")
+    assert until(lambda: state() == "PAUSED"), "program state PAUSED"
     assert _api(px, "PUT", "/program/v1/state", {"action": "resume"})[0] == 200
-    _until(lambda: state() == "PLAYING")
+    assert until(lambda: state() == "PLAYING"), "program state PLAYING"
     assert _api(px, "PUT", "/program/v1/state", {"action": "stop"})[0] == 200
-    _until(lambda: state() == "STOPPED")
+    assert until(lambda: state() == "STOPPED"), "program state STOPPED"
 
 
 def test_ur_rtde_receives_from_polyscope_x(px: str) -> None:

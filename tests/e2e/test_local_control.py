@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import re
 import socket
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -24,6 +23,9 @@ from rtde_emu.controller.policy import LOCAL_CONTROL_CODE, LOCAL_CONTROL_TEXT
 from rtde_emu.protocol import primary as p
 from rtde_emu.protocol import realtime
 from tests.e2e.conftest import Robot
+from tests.support.dashboard import Dashboard
+from tests.support.polling import until
+from tests.support.primary import PrimaryListener
 
 pytestmark = [pytest.mark.e2e, pytest.mark.timeout(120)]
 
@@ -68,74 +70,27 @@ def _send_and_close(host: str, port: int, text: bytes) -> None:
         s.sendall(text)
 
 
-def _until(cond: Callable[[], bool], what: str, timeout_s: float = 15.0) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not cond():
-        assert time.monotonic() < deadline, what
-        time.sleep(0.05)
+def _c210(listener: PrimaryListener) -> list[p.ErrorCodeMessage]:
+    return [
+        m for m in listener.messages
+        if isinstance(m, p.ErrorCodeMessage) and m.code == LOCAL_CONTROL_CODE
+    ]  # fmt: skip
 
 
-class Primary:
-    """A 30001 client that collects the robot messages (not the 10 Hz state)."""
+def _wait_c210(listener: PrimaryListener, count: int, timeout_s: float = 10.0) -> None:
+    def enough() -> bool:
+        listener.poll(0.1)
+        return len(_c210(listener)) >= count
 
-    def __init__(self, host: str) -> None:
-        self.sock = socket.create_connection((host, 30001), timeout=0.2)
-        self.parser = p.PrimaryParser()
-        self.messages: list[p.PrimaryMessage] = []
-
-    def send(self, text: bytes) -> None:
-        self.sock.sendall(text)
-
-    def read(self, seconds: float) -> None:
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            try:
-                data = self.sock.recv(65536)
-            except TimeoutError:
-                continue
-            assert data, "30001 closed"
-            self.parser.receive_data(data)
-            while (ev := self.parser.next_event()) is not p.NEED_DATA:
-                if not isinstance(ev, p.RobotStateMessage | p.VersionMessage):
-                    self.messages.append(ev)  # type: ignore[arg-type]
-
-    def c210(self) -> list[p.ErrorCodeMessage]:
-        return [
-            m for m in self.messages
-            if isinstance(m, p.ErrorCodeMessage) and m.code == LOCAL_CONTROL_CODE
-        ]  # fmt: skip
-
-    def wait_c210(self, count: int, timeout_s: float = 10.0) -> None:
-        deadline = time.monotonic() + timeout_s
-        while len(self.c210()) < count:
-            assert time.monotonic() < deadline, f"{count} C210 expected, got {self.messages}"
-            self.read(0.1)
-
-    def close(self) -> None:
-        self.sock.close()
-
-
-class Dashboard:
-    def __init__(self, host: str) -> None:
-        self.sock = socket.create_connection((host, 29999), timeout=10)
-        self.file = self.sock.makefile("rb")
-        assert self.file.readline() == b"Connected: Universal Robots Dashboard Server\n"
-
-    def ask(self, line: str) -> str:
-        self.sock.sendall(line.encode() + b"\n")
-        return self.file.readline().decode().rstrip("\n")
-
-    def close(self) -> None:
-        self.file.close()
-        self.sock.close()
+    assert until(enough, timeout_s), f"{count} C210 expected, got {listener.messages}"
 
 
 def test_local_control_refuses_every_script_entry_and_the_arm_stays(
     emulator: Callable[..., Robot], tmp_path: Path
 ) -> None:
     robot = emulator("--local-control", "--programs", str(_programs(tmp_path)))
-    monitor = Primary(robot.host)  # a bystander on 30001: the C210s reach every 30001 client
-    sender = Primary(robot.host)
+    monitor = PrimaryListener(robot.host)  # a bystander: the C210s reach every 30001 client
+    sender = PrimaryListener(robot.host)
     db = Dashboard(robot.host)
     try:
         assert db.ask("is in remote control") == "false"
@@ -143,18 +98,18 @@ def test_local_control_refuses_every_script_entry_and_the_arm_stays(
 
         # 30001: the sender sees its own refusal, and so does every other 30001 client
         sender.send(_movej(SCRIPT_PORTS[30001]))
-        sender.wait_c210(1)
-        monitor.wait_c210(1)
+        _wait_c210(sender, 1)
+        _wait_c210(monitor, 1)
         # 30002 and 30003: no message channel of their own; C210 goes to the 30001 clients
         _send_and_close(robot.host, 30002, _movej(SCRIPT_PORTS[30002]))
-        monitor.wait_c210(2)
+        _wait_c210(monitor, 2)
         _send_and_close(robot.host, 30003, _movej(SCRIPT_PORTS[30003]))
-        monitor.wait_c210(3)
+        _wait_c210(monitor, 3)
         # a control line is a script entry too
         _send_and_close(robot.host, 30003, b"power off\n")
-        monitor.wait_c210(4)
+        _wait_c210(monitor, 4)
 
-        for m in monitor.c210():
+        for m in _c210(monitor):
             assert m.text == LOCAL_CONTROL_TEXT
             assert m.report_level == p.ReportLevel.WARNING
         # the dashboard answers on its own channel, and publishes nothing
@@ -162,10 +117,10 @@ def test_local_control_refuses_every_script_entry_and_the_arm_stays(
         assert db.ask("play") == NOT_REMOTE
         assert db.ask("get loaded program") == "No program loaded"
 
-        monitor.read(1.0)  # time enough for any of the moves to show
+        monitor.poll(1.0)  # time enough for any of the moves to show
         q1 = _q(robot.host)
         assert max(abs(a - b) for a, b in zip(q0, q1, strict=True)) < STILL, (q0, q1)
-        assert len(monitor.c210()) == 4, monitor.messages  # none for the dashboard
+        assert len(_c210(monitor)) == 4, monitor.messages  # none for the dashboard
         keys = [m for m in monitor.messages if isinstance(m, p.KeyMessage)]
         assert keys == [], keys  # no program started
         assert db.ask("running") == "Program running: false"
@@ -179,9 +134,8 @@ def test_local_control_refuses_every_script_entry_and_the_arm_stays(
             r"dashboard: load reach.urp refused",
             r"dashboard: play refused",
         ]
-        _until(
-            lambda: all(re.search(r, robot.log()) for r in refusals),
-            "every refusal logged",
+        assert until(lambda: all(re.search(r, robot.log()) for r in refusals), 15), (
+            "every refusal logged"
         )
     finally:
         db.close()
@@ -193,7 +147,7 @@ def test_remote_control_runs_the_same_script_from_every_entry(
     emulator: Callable[..., Robot], tmp_path: Path
 ) -> None:
     robot = emulator("--programs", str(_programs(tmp_path)))
-    monitor = Primary(robot.host)
+    monitor = PrimaryListener(robot.host)
     db = Dashboard(robot.host)
     try:
         assert db.ask("is in remote control") == "true"
@@ -204,14 +158,16 @@ def test_remote_control_runs_the_same_script_from_every_entry(
         for port, base in SCRIPT_PORTS.items():
             assert abs(_q(robot.host)[0] - base) > MOVED
             _send_and_close(robot.host, port, _movej(base))
-            _until(reaches(base), f"the movej sent to {port} moves the arm")
+            assert until(reaches(base), 15), f"the movej sent to {port} moves the arm"
         # the last movej's program ends as the arm settles; play then starts the loaded one
-        _until(lambda: db.ask("running") == "Program running: false", "the movej program ends")
+        db.wait_for("running", "Program running: false", 15)
         assert db.ask("load reach.urp") == "Loading program: reach.urp"
         assert db.ask("play") == "Starting program"
-        _until(reaches(PLAY_TARGET), "the program played from the dashboard moves the arm")
-        monitor.read(0.3)
-        assert monitor.c210() == []
+        assert until(reaches(PLAY_TARGET), 15), (
+            "the program played from the dashboard moves the arm"
+        )
+        monitor.poll(0.3)
+        assert _c210(monitor) == []
     finally:
         db.close()
         monitor.close()

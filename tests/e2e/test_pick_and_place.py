@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import socket
 import subprocess
 import sys
 import time
@@ -14,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from tests.e2e.conftest import ROOT, Robot
+from tests.support.dashboard import Dashboard
 
 pytestmark = pytest.mark.e2e
 
@@ -47,11 +47,6 @@ def test_the_example_puts_the_cube_on_the_target(
         )
 
 
-def _dashboard(sock: socket.socket, command: str) -> str:
-    sock.sendall(command.encode() + b"\n")
-    return sock.recv(1024).decode().strip()
-
-
 def test_moving_into_the_table_is_a_protective_stop_seen_by_rtde_and_dashboard(
     robot: Robot,
 ) -> None:
@@ -60,10 +55,9 @@ def test_moving_into_the_table_is_a_protective_stop_seen_by_rtde_and_dashboard(
 
     ctrl = rtde_control.RTDEControlInterface(robot.host)
     recv = rtde_receive.RTDEReceiveInterface(robot.host)
-    dash = socket.create_connection((robot.host, 29999), timeout=5)
+    dash = Dashboard(robot.host)
     try:
-        dash.recv(256)
-        assert _dashboard(dash, "safetystatus") == "Safetystatus: NORMAL"
+        assert dash.ask("safetystatus") == "Safetystatus: NORMAL"
         # lower the shoulder: the Hand-E swings down into the table top
         assert not ctrl.moveJ([0.0, -0.2, 1.5708, -1.5708, -1.5708, 0.0], 1.0, 1.4)
         deadline = time.monotonic() + 5
@@ -72,19 +66,19 @@ def test_moving_into_the_table_is_a_protective_stop_seen_by_rtde_and_dashboard(
         assert recv.getSafetyMode() == 3  # PROTECTIVE_STOP
         assert recv.getSafetyStatusBits() & (1 << 2)  # protective stopped
         assert recv.isProtectiveStopped()
-        assert _dashboard(dash, "safetystatus") == "Safetystatus: PROTECTIVE_STOP"
+        assert dash.ask("safetystatus") == "Safetystatus: PROTECTIVE_STOP"
         time.sleep(0.3)  # let the stop settle, then the arm must stay where it halted
         q = recv.getActualQ()
         time.sleep(0.3)
         assert recv.getActualQ() == pytest.approx(q, abs=1e-3)
         assert recv.getActualQ()[1] < -0.3  # short of the commanded pose, on the table
-        assert _dashboard(dash, "unlock protective stop").startswith("Cannot unlock")
+        assert dash.ask("unlock protective stop").startswith("Cannot unlock")
         time.sleep(5.2)
-        assert _dashboard(dash, "unlock protective stop") == "Protective stop releasing"
+        assert dash.ask("unlock protective stop") == "Protective stop releasing"
         deadline = time.monotonic() + 3
         while recv.getSafetyMode() != 1 and time.monotonic() < deadline:
             time.sleep(0.02)
-        assert _dashboard(dash, "safetystatus") == "Safetystatus: NORMAL"
+        assert dash.ask("safetystatus") == "Safetystatus: NORMAL"
     finally:
         dash.close()
         recv.disconnect()

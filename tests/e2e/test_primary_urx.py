@@ -8,12 +8,12 @@ alike; ``wait=False`` plus polling works. ``--urx-compat`` sends the 46-byte for
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 
 import pytest
 
 from tests.e2e.conftest import Robot
+from tests.support.polling import until
 
 urx = pytest.importorskip("urx")
 
@@ -25,13 +25,6 @@ pytestmark = [
 ]
 
 TARGET_Q = [0.4, -1.5708, 1.5708, -1.5708, -1.5708, 0.3]
-
-
-def _wait_for(cond: Callable[[], bool], timeout_s: float = 20.0) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not cond():
-        assert time.monotonic() < deadline, "timed out"
-        time.sleep(0.1)
 
 
 def _dist(a: list[float], b: list[float]) -> float:
@@ -47,12 +40,16 @@ def test_urx_reads_state_and_moves_with_wait_false_on_the_faithful_stream(robot:
         assert len(pose) == 6 and 0.1 < math.hypot(pose[0], pose[1]) < 0.6
         assert not r.is_program_running()
         r.movej(TARGET_Q, acc=1.0, vel=1.0, wait=False)
-        _wait_for(r.is_program_running, 5.0)
-        _wait_for(lambda: _dist(r.getj(), TARGET_Q) < 2e-3 and not r.is_program_running())
+        assert until(r.is_program_running, 5.0), "urx sees the program running"
+        assert until(lambda: _dist(r.getj(), TARGET_Q) < 2e-3 and not r.is_program_running(), 20), (
+            "the movej arrives and its program ends"
+        )
         p = r.getl()
         p[2] += 0.03
         r.movel(p, acc=0.5, vel=0.1, wait=False)
-        _wait_for(lambda: abs(r.getl()[2] - p[2]) < 1e-3 and not r.is_program_running())
+        assert until(lambda: abs(r.getl()[2] - p[2]) < 1e-3 and not r.is_program_running(), 20), (
+            "the movel arrives and its program ends"
+        )
         data = r.secmon.get_all_data()
         assert data["RobotModeData"]["size"] == 47  # the 5.x size, which urx 0.11 cannot decode
     finally:

@@ -17,7 +17,8 @@ from pathlib import Path
 import pytest
 
 from rtde_emu.controller.controller import HOME_Q
-from tests.e2e.conftest import Robot, next_host, until
+from tests.e2e.conftest import Robot, next_host
+from tests.support.polling import until
 
 pytestmark = pytest.mark.e2e
 

@@ -8,7 +8,6 @@ the tests run in file order and each leaves the arm at rest.
 from __future__ import annotations
 
 import math
-import socket
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -18,6 +17,7 @@ import pytest
 from rtde_emu.physics.kinematics import fk_tcp
 from rtde_emu.physics.robots import UR3E
 from tests.e2e.conftest import Robot, start_robot, stop_robot
+from tests.support import dashboard
 
 pytestmark = pytest.mark.e2e
 
@@ -216,10 +216,8 @@ def test_constructor_and_movej_against_an_older_reported_version(tmp_path: Path)
 
     robot = start_robot(tmp_path, "--polyscope-version", "5.11.0", "--physics", "kinematic")
     try:
-        with socket.create_connection((robot.host, 29999), timeout=5) as s:
-            s.recv(256)
-            s.sendall(b"PolyscopeVersion\n")
-            assert s.recv(256).startswith(b"URSoftware 5.11.0.0 (")
+        (version,) = dashboard.ask(robot.host, "PolyscopeVersion")
+        assert version.startswith("URSoftware 5.11.0.0 (")
         r = rtde_receive.RTDEReceiveInterface(robot.host)
         c = rtde_control.RTDEControlInterface(robot.host)
         try:
