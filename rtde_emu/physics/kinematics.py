@@ -421,8 +421,98 @@ def jacobian(
     """Geometric 6x6 Jacobian of the TCP point in the base frame.
 
     Rows are (vx, vy, vz, wx, wy, wz); column i is ``[z_i x (p_tcp - o_i); z_i]`` with the axis
-    ``z_i`` and origin ``o_i`` of DH frame i (frame 0 = base). Scalar code for speed.
+    ``z_i`` and origin ``o_i`` of DH frame i (frame 0 = base). Scalar code for speed; for a
+    UR-type DH table (every UR arm) the frames in closed form (:func:`_jacobian_ur`, a third
+    of the cost: it runs every tick of a tool-space move).
     """
+    if _is_ur_type(model):
+        return _jacobian_ur(model, q, tcp)
+    return _jacobian_dh(model, q, tcp)
+
+
+@_per_model
+def _is_ur_type(model: RobotModel) -> bool:
+    try:
+        _geom(model)
+    except ValueError:
+        return False
+    return True
+
+
+def _jacobian_ur(model: RobotModel, q: FloatVec, tcp: FloatVec) -> NDArray[np.float64]:
+    """:func:`jacobian` for the UR structure (alpha = pi/2, 0, 0, pi/2, -pi/2, 0; a1 = a4 = a5
+    = a6 = 0; d2 = d3 = 0), its frames written out: frame 1 has x1 = (c1, s1, 0), y1 = e3,
+    z1 = (s1, -c1, 0), the shoulder, elbow and wrist 1 turn about z1 in the plane of x1 and y1,
+    and z4 = c1 s234 e1 + s1 s234 e2 - c234 e3, z5 = -s5 x4 + c5 z1 (x4 = c234 x1 + s234 y1).
+    Agrees with :func:`_jacobian_dh` to rounding (tests/physics/test_kinematics.py)."""
+    off = model.dh_theta
+    d1, d4, d5, d6 = model.dh_d[0], model.dh_d[3], model.dh_d[4], model.dh_d[5]
+    a2, a3 = model.dh_a[1], model.dh_a[2]
+    t1 = float(q[0]) + off[0]
+    t2 = float(q[1]) + off[1]
+    t23 = t2 + float(q[2]) + off[2]
+    t234 = t23 + float(q[3]) + off[3]
+    t5 = float(q[4]) + off[4]
+    t6 = float(q[5]) + off[5]
+    c1, s1 = math.cos(t1), math.sin(t1)
+    c234, s234 = math.cos(t234), math.sin(t234)
+    c5, s5 = math.cos(t5), math.sin(t5)
+    c6, s6 = math.cos(t6), math.sin(t6)
+    r2 = a2 * math.cos(t2)
+    z2_ = d1 + a2 * math.sin(t2)
+    x14 = r2 + a3 * math.cos(t23)
+    y14 = z2_ - d1 + a3 * math.sin(t23)
+    # axes: z1 = z2 = z3 = (s1, -c1, 0); x4, z4, z5
+    x4 = (c1 * c234, s1 * c234, s234)
+    z4 = (c1 * s234, s1 * s234, -c234)
+    z5 = (-s5 * x4[0] + c5 * s1, -s5 * x4[1] - c5 * c1, -s5 * x4[2])
+    # origins: o1, o2, o3, o4 = o3 + d4 z1, o5 = o4 + d5 z4, o6 = o5 + d6 z5
+    o2 = (c1 * r2, s1 * r2, z2_)
+    o3 = (c1 * x14, s1 * x14, d1 + y14)
+    o4 = (o3[0] + d4 * s1, o3[1] - d4 * c1, o3[2])
+    o5 = (o4[0] + d5 * z4[0], o4[1] + d5 * z4[1], o4[2] + d5 * z4[2])
+    o6 = (o5[0] + d6 * z5[0], o5[1] + d6 * z5[1], o5[2] + d6 * z5[2])
+    tx, ty, tz = float(tcp[0]), float(tcp[1]), float(tcp[2])
+    if tx or ty or tz:
+        # flange axes: x6 = c5 c6 x4 + s5 c6 z1 - s6 z4, y6 = -c5 s6 x4 - s5 s6 z1 - c6 z4
+        k1, k2 = c5 * c6, s5 * c6
+        m1, m2 = -c5 * s6, -s5 * s6
+        x6 = (k1 * x4[0] + k2 * s1 - s6 * z4[0], k1 * x4[1] - k2 * c1 - s6 * z4[1],
+              k1 * x4[2] - s6 * z4[2])  # fmt: skip
+        y6 = (m1 * x4[0] + m2 * s1 - c6 * z4[0], m1 * x4[1] - m2 * c1 - c6 * z4[1],
+              m1 * x4[2] - c6 * z4[2])  # fmt: skip
+        px = o6[0] + tx * x6[0] + ty * y6[0] + tz * z5[0]
+        py = o6[1] + tx * x6[1] + ty * y6[1] + tz * z5[1]
+        pz = o6[2] + tx * x6[2] + ty * y6[2] + tz * z5[2]
+    else:
+        px, py, pz = o6
+    zx, zy = s1, -c1  # z1 (zz = 0)
+    # column 0: z0 = e3 at the origin
+    j0 = (-py, px, 0.0)
+    # columns 1-3: z1 x (p - o_i); z1 has no e3 component
+    cols = []
+    for ox, oy, oz in ((0.0, 0.0, d1), o2, o3):
+        dx, dy, dz = px - ox, py - oy, pz - oz
+        cols.append((zy * dz, -zx * dz, zx * dy - zy * dx))
+    dx, dy, dz = px - o4[0], py - o4[1], pz - o4[2]
+    j4 = (z4[1] * dz - z4[2] * dy, z4[2] * dx - z4[0] * dz, z4[0] * dy - z4[1] * dx)
+    dx, dy, dz = px - o5[0], py - o5[1], pz - o5[2]
+    j5 = (z5[1] * dz - z5[2] * dy, z5[2] * dx - z5[0] * dz, z5[0] * dy - z5[1] * dx)
+    v1, v2, v3 = cols
+    return np.array(
+        (
+            (j0[0], v1[0], v2[0], v3[0], j4[0], j5[0]),
+            (j0[1], v1[1], v2[1], v3[1], j4[1], j5[1]),
+            (j0[2], v1[2], v2[2], v3[2], j4[2], j5[2]),
+            (0.0, zx, zx, zx, z4[0], z5[0]),
+            (0.0, zy, zy, zy, z4[1], z5[1]),
+            (1.0, 0.0, 0.0, 0.0, z4[2], z5[2]),
+        )
+    )
+
+
+def _jacobian_dh(model: RobotModel, q: FloatVec, tcp: FloatVec) -> NDArray[np.float64]:
+    """:func:`jacobian` for any DH table: the frames multiplied out link by link."""
     # Running frame as row-major rotation r (9) and origin o (3).
     r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
     o = [0.0, 0.0, 0.0]

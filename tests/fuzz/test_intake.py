@@ -286,6 +286,7 @@ def test_a_worker_job_runs_without_collector_passes_and_a_big_result_is_frozen()
 def test_programs_the_tick_lets_go_of_are_released_elsewhere_completely() -> None:
     import gc
 
+    from rtde_emu.controller import program_cache
     from rtde_emu.controller.programs import compile_cached
     from rtde_emu.script import Program
     from rtde_emu.server.worker import release
@@ -299,6 +300,9 @@ def test_programs_the_tick_lets_go_of_are_released_elsewhere_completely() -> Non
     retired = c.take_retired()
     assert any(isinstance(r, Program) and r.name == "big" for r in retired)
     compile_cached.cache_clear()  # programs the cache keeps for resends are not free to go
+    # the compiled-program cache's writer holds the programs until they are on disk; and
+    # gc.get_objects() beside a thread that is building a tuple breaks that tuple
+    assert program_cache.flush()
     was = gc.isenabled()
     gc.disable()
     try:

@@ -7,7 +7,10 @@ import time
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from rtde_emu.physics import kinematics as kin
 from rtde_emu.physics.kinematics import (
     fk_flange,
     fk_tcp,
@@ -19,7 +22,7 @@ from rtde_emu.physics.kinematics import (
     pose_to_matrix,
     singularity,
 )
-from rtde_emu.physics.robots import UR3E
+from rtde_emu.physics.robots import ARMS, UR3E, RobotModel
 
 TWO_PI = 2.0 * math.pi
 
@@ -146,6 +149,21 @@ def test_wrist_singular_pose_keeps_wrist3_at_q_near() -> None:
     q = np.array([0.3, -1.2, 1.0, -0.5, 0.0, 0.7])  # q5 = 0: axes 4 and 6 aligned
     got = ik_nearest(UR3E, fk_tcp(UR3E, q), q)
     assert got is not None and np.max(np.abs(got - q)) < 1e-7
+
+
+@given(
+    arm=st.sampled_from(ARMS),
+    q=st.lists(st.floats(-6.3, 6.3), min_size=6, max_size=6),
+    tcp=st.lists(st.floats(-0.3, 0.3), min_size=6, max_size=6),
+)
+@settings(max_examples=300, deadline=None)
+def test_the_closed_form_jacobian_of_every_arm_is_the_dh_product(
+    arm: RobotModel, q: list[float], tcp: list[float]
+) -> None:
+    # the closed form (every tick of a tool-space move) against the link-by-link definition
+    for t in (tcp, [0.0] * 6):
+        diff = np.abs(kin._jacobian_ur(arm, q, t) - kin._jacobian_dh(arm, q, t))
+        assert float(np.max(diff)) < 1e-12
 
 
 def test_jacobian_matches_finite_differences() -> None:

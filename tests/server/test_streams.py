@@ -152,14 +152,17 @@ def test_an_unread_realtime_peer_loses_whole_frames_and_then_resumes(served: Ser
     s = socket.socket()
     s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # fill up quickly
     s.connect(("127.0.0.1", served.ports["realtime"]))
-    _wait(lambda: len(served.streams()) == 1)
-    (conn,) = served.streams()
+    # this peer's connection, by its address (on a busy machine another process's client may
+    # land on this ephemeral port too)
+    me = "{}:{}".format(*s.getsockname())
+    _wait(lambda: any(c.peer == me for c in served.streams()))
+    (conn,) = [c for c in served.streams() if c.peer == me]
     for _ in range(200):
         served.tick(50)
         if conn.dropped > 0:
             break
     assert conn.dropped > 0, "frames were never dropped for the unread peer"
-    assert served.streams() == (conn,)  # it keeps its connection
+    assert conn in served.streams()  # it keeps its connection
     s.settimeout(0.2)
     data = b""
     try:
