@@ -226,7 +226,6 @@ class MujocoPlant:
             _site(model, prefix + "tcp") if _has_site(model, prefix + "tcp") else self._site_tool0
         )
         self._tool_geom = _tool_geoms(model, self._site_tool0)
-        self._tool_arr = np.array(self._tool_geom, dtype=bool)
         self.scene_tcp = _custom_numeric(model, "rtde_emu:tcp", 6)
         """TCP offset the robot boots with (``<numeric name="rtde_emu:tcp">``), or None."""
         self.scene_payload = _custom_numeric(model, "rtde_emu:payload", 4)
@@ -729,30 +728,36 @@ class MujocoPlant:
             out += cast(Vector, self._push)
         ncon = d.ncon
         tool = self._tool_geom
-        if ncon == 0 or all(tool[g1] == tool[g2] for g1, g2 in d.contact.geom[:ncon].tolist()):
+        contact = d.contact
+        pairs = contact.geom[:ncon].tolist() if ncon else []
+        rows = [i for i, (g1, g2) in enumerate(pairs) if tool[g1] != tool[g2]]
+        if not rows:
             # no contact between the tool and anything else: the push only (zero in any frame)
             return self._to_base(out) if pushed else out
-        tcp = d.site_xpos[self._site_tcp]
-        # the tool's contacts, all at once: one mj_contactForce each, the rest vectorised
-        # (column products and dot products: np.cross and einsum cost ~10 us each here)
-        geoms = d.contact.geom[:ncon]
-        t1, t2 = self._tool_arr[geoms[:, 0]], self._tool_arr[geoms[:, 1]]
-        idx = np.nonzero(t1 != t2)[0]
-        f = np.empty((len(idx), 6))
-        for row, i in enumerate(idx.tolist()):
-            mujoco.mj_contactForce(m, d, i, f[row])
-        f *= np.where(t2[idx], 1.0, -1.0)[:, None]  # the force on geom 2 is +f
-        fr = d.contact.frame[idx]  # per contact: normal, tangent 1, tangent 2 (world)
-        n, u, w = fr[:, 0:3], fr[:, 3:6], fr[:, 6:9]
-        force = f[:, 0:1] * n + f[:, 1:2] * u + f[:, 2:3] * w
-        torque = f[:, 3:4] * n + f[:, 4:5] * u + f[:, 5:6] * w
-        rx, ry, rz = (d.contact.pos[idx] - tcp).T  # lever arms from the TCP
-        fx, fy, fz = force.T
-        out[:3] += force.sum(axis=0)
-        out[3:] += torque.sum(axis=0)
-        out[3] += float(ry @ fz - rz @ fy)
-        out[4] += float(rz @ fx - rx @ fz)
-        out[5] += float(rx @ fy - ry @ fx)
+        # the tool's contacts: one mj_contactForce each, the rest in floats (a numpy call on
+        # these few-row arrays costs more than the arithmetic; this runs every tick of a press)
+        tcx, tcy, tcz = d.site_xpos[self._site_tcp].tolist()
+        frames = contact.frame[:ncon].tolist()  # per contact: normal, tangent 1, tangent 2
+        points = contact.pos[:ncon].tolist()
+        f = self._force6
+        fx_s = fy_s = fz_s = mx_s = my_s = mz_s = 0.0
+        for i in rows:
+            mujoco.mj_contactForce(m, d, i, f)
+            f0, f1, f2, f3, f4, f5 = f.tolist()
+            sign = 1.0 if tool[pairs[i][1]] else -1.0  # the force on geom 2 is +f
+            n0, n1, n2, u0, u1, u2, w0, w1, w2 = frames[i]
+            fx = sign * (f0 * n0 + f1 * u0 + f2 * w0)
+            fy = sign * (f0 * n1 + f1 * u1 + f2 * w1)
+            fz = sign * (f0 * n2 + f1 * u2 + f2 * w2)
+            px, py, pz = points[i]
+            rx, ry, rz = px - tcx, py - tcy, pz - tcz  # lever arm from the TCP
+            fx_s += fx
+            fy_s += fy
+            fz_s += fz
+            mx_s += sign * (f3 * n0 + f4 * u0 + f5 * w0) + ry * fz - rz * fy
+            my_s += sign * (f3 * n1 + f4 * u1 + f5 * w1) + rz * fx - rx * fz
+            mz_s += sign * (f3 * n2 + f4 * u2 + f5 * w2) + rx * fy - ry * fx
+        out += (fx_s, fy_s, fz_s, mx_s, my_s, mz_s)
         return self._to_base(out)
 
     def _to_base(self, w: Vector) -> Vector:
