@@ -46,6 +46,7 @@ from rtde_emu.physics.kinematics import (
 )
 from rtde_emu.physics.robots import RobotModel
 from rtde_emu.physics.trajectory import (
+    JointSpeedError,
     LinearMotion,
     MotionError,
     Vec,
@@ -160,7 +161,8 @@ def plan_movec(
     ``a`` [m/s^2] and ``v`` [m/s] shape the trapezoid along the arc; ``r`` (blend radius) has no
     effect on a lone move, which ends at rest. ``mode`` 0 interpolates the orientation to that
     of ``pose_to``, 1 keeps it fixed relative to the arc tangent. Raises MotionError (nothing
-    has moved) for collinear points, an unreachable arc, a joint speed limit or a singularity.
+    has moved) for collinear points, an unreachable arc or a singularity; an arc too fast for
+    the joints is slowed until they can make it.
     """
     del r
     _check_positive("movec", a=a, v=v)
@@ -181,15 +183,23 @@ def plan_movec(
     else:
         w = n * phi2
         length, v_p, a_p, unit = arc, v, a, 1.0
-    seg = _move_segment(0.0, 0.0, 0.0, length, v_p, a_p, 0.0, "movec")
-    motion = ArcMotion(
-        center=center, rho=rho, e1=e1, e2=e2, phi=phi2, w=w,
-        model=model, q_start=q0, t_start=t0, dp=np.zeros(3), dw=np.zeros(3), length=length,
-        segment=seg, tcp=tcp, unit_accel=unit, q_end=None,
-    )  # fmt: skip
     nsamp = int(min(96, max(12, math.ceil(arc / 0.01 + phi2 / 0.1))))
-    motion._q_end = _path_check(model, motion, q0, nsamp, v_p, a_p)
-    return motion
+    # an arc too fast for the joints is slowed along its path until they can make it, as for
+    # movel (the controller's trajectory limiter; trajectory.py's module docstring)
+    for _ in range(4):
+        seg = _move_segment(0.0, 0.0, 0.0, length, v_p, a_p, 0.0, "movec")
+        motion = ArcMotion(
+            center=center, rho=rho, e1=e1, e2=e2, phi=phi2, w=w,
+            model=model, q_start=q0, t_start=t0, dp=np.zeros(3), dw=np.zeros(3), length=length,
+            segment=seg, tcp=tcp, unit_accel=unit, q_end=None,
+        )  # fmt: skip
+        try:
+            motion._q_end = _path_check(model, motion, q0, nsamp, v_p, a_p)
+            return motion
+        except JointSpeedError as exc:
+            k = exc.ratio * 1.02
+            v_p, a_p = v_p / k, a_p / (k * k)
+    raise MotionError("movec: the path cannot be timed within the joint speed limits")
 
 
 __all__ = ["ArcMotion", "circle_through", "plan_movec"]

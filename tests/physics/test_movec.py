@@ -117,3 +117,17 @@ def test_stopl_on_a_movec_stops_on_the_circle() -> None:
     assert len(samples) * DT == pytest.approx(0.25 / 2.0, abs=2 * DT)
     end = fk_flange(UR3E, samples[-1][0])[:3, 3]
     assert abs(float(np.linalg.norm(end - motion.center)) - motion.radius) < 1e-6
+
+
+def test_an_arc_too_fast_for_the_joints_is_slowed_on_its_circle() -> None:
+    from rtde_emu.physics.trajectory import safety_speed_limits
+
+    # a tight arc at 3 m/s: the wrist would need far more than its speed limit
+    via, to = offset((0.03, 0.03, 0.0)), offset((0.06, 0.0, 0.0))
+    fast = plan_movec(UR3E, HOME, via, to, 30.0, 3.0)
+    samples = run(fast)
+    qd = np.array([s[1] for s in samples])
+    assert np.max(np.abs(qd) / safety_speed_limits(UR3E)) <= 1.0 + 1e-2
+    assert len(samples) * DT > math.pi * 0.03 / 3.0 * 2  # slower than asked
+    end = fk_flange(UR3E, samples[-1][0])
+    assert np.allclose(end, pose_to_matrix(to), atol=1e-6)  # the same goal
