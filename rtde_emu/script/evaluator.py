@@ -22,9 +22,10 @@ uses up its slice of a frame and is suspended until the next one: after
 iteration (never inside a critical section), so a loop without ``sync()`` costs the tick
 about a millisecond, not the whole budget at once. A thread that runs ``instruction_budget``
 instructions without waiting (an infinite loop with no ``sync()``: 200 frames at the default
-100,000) stops the program with ``Runtime too much behind``. To be able to yield there,
-every ``while`` loop and every recursive user function runs on the generator path (below).
-User-function calls may nest :data:`MAX_CALL_DEPTH` deep.
+100,000) stops the program with ``Runtime too much behind``; a call to a function that can
+wait (a socket read, a move) counts as waiting even when it returns at once. To be able
+to yield there, every ``while`` loop and every recursive user function runs on the generator
+path (below). User-function calls may nest :data:`MAX_CALL_DEPTH` deep.
 
 Structs and objects: ``struct(...)`` builds a :class:`~rtde_emu.script.values.Struct`,
 ``s.name`` reads a member and ``s.name = v`` rebinds ``s`` to a copy with that member
@@ -757,10 +758,21 @@ class Evaluator:
         if b.builtin is not None:
             if not b.builtin.blocking:
                 return self._call_builtin(c, b, args)
+            th = f.thread
             try:
-                return (yield from b.builtin.impl(self.api, args))
+                result = yield from b.builtin.impl(self.api, args)
             except (ScriptValueError, RobotApiError) as err:
                 raise _err(err.message, c.span) from None
+            # A call that can wait counts as waiting even when it did not have to (a socket
+            # read that finds its data already there): the count of instructions run without
+            # waiting starts again, the slice of this cycle stays as it was. UR's External
+            # Control script reads its reverse socket in a loop, and a driver that sends
+            # faster than the control cycle (UR's script_command_interface example) keeps
+            # that read from ever waiting: on the controller that loop runs on, here it ran
+            # into "Runtime too much behind".
+            th.slice_end -= th.ops
+            th.ops = 0
+            return result
         assert b.func is not None
         frame = self._enter(c, b, args, f)
         try:

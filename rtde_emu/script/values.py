@@ -154,6 +154,17 @@ def to_int(v: object, what: str = "argument") -> int:
     return v
 
 
+def to_whole(v: object, what: str = "argument") -> int:
+    """An int, or a float with a whole value as that int. UR's External Control script hands
+    integer arguments on as ``raw / MULT_jointstate`` (2.0, 24.0), which the controller takes
+    where the manual asks for an int (force_mode's type, set_tool_voltage); a fraction is not."""
+    if type(v) is float and v.is_integer():
+        return int(v)
+    if type(v) is not int:
+        raise ScriptValueError(f"{what} must be an int, got {type_name(v)} {v!r}")
+    return v
+
+
 def to_bool(v: object, what: str = "argument") -> bool:
     if type(v) is not bool:
         raise ScriptValueError(f"{what} must be a bool, got {type_name(v)}")

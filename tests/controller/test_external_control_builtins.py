@@ -44,6 +44,16 @@ def test_set_tool_voltage_is_reported_and_direct_torque_holds_the_arm() -> None:
     assert s.payload == pytest.approx(0.5)
 
 
+def test_integer_arguments_handed_on_as_whole_floats_are_taken() -> None:
+    # the External Control script: tool_voltage = raw_command[2] / MULT_jointstate (24.0)
+    c = Controller(KinematicPlant())
+    _run(c, "def t():\n  set_tool_voltage(24000000 / 1000000)\nend\n", 0.1)
+    assert errors(c) == [] and c.snapshot().tool_output_voltage == 24
+    bad = Controller(KinematicPlant())
+    _run(bad, "def t():\n  set_tool_voltage(12.5)\nend\n", 0.1)
+    assert any("voltage must be an int" in e for e in errors(bad))
+
+
 def test_join_of_a_thread_variable_never_started_returns_at_once() -> None:
     c = Controller(KinematicPlant())
     _run(c, "def j():\n  t = 0\n  join t\n  write_output_integer_register(0, 7)\nend\n", 0.05)

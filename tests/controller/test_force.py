@@ -75,7 +75,7 @@ def test_force_mode_takes_the_type_as_a_whole_float_as_ur_external_control_compu
     c.load_script(PRESS.replace("0,0,0], 2, [0.1", "0,0,0], 2.5, [0.1"))
     c.run_for(2.0)
     errors = [m for m in c.drain_messages(0) if m.kind is MessageKind.RUNTIME_EXCEPTION]
-    assert errors and "type must be 1, 2 or 3" in errors[0].text and errors[0].line == 5
+    assert errors and "type must be an int" in errors[0].text and errors[0].line == 5
 
 
 def test_end_force_mode_holds_where_the_arm_is_and_the_contact_stays_tolerated() -> None:

@@ -273,3 +273,23 @@ def test_a_robot_connection_does_not_keep_a_client_from_listening_on_its_local_p
         listener.bind(("0.0.0.0", local_port))
         listener.listen()
     conn.close()
+
+
+def test_a_loop_whose_reads_never_have_to_wait_is_not_too_much_behind(
+    server: socket.socket,
+) -> None:
+    # UR's External Control main loop reads in a critical section; a driver that sends faster
+    # than the control cycle keeps every read from waiting. Each read still counts as waiting:
+    # the loop runs on (a slice per cycle) instead of stopping with "Runtime too much behind".
+    port = server.getsockname()[1]
+    c = _start(
+        f'socket_open("127.0.0.1", {port}, "s")\nn = 0\nwhile n < 40000:\n  enter_critical\n'
+        '  b = socket_read_byte_list(1, "s", 0)\n  exit_critical\n  n = n + 1\nend\n'
+        "write_output_integer_register(0, n)\n"
+    )
+    conn = _accept(c, server)
+    conn.sendall(bytes(50_000))  # far more than the loop reads in one cycle
+    c.run_for(3.0)  # 160,000 statements, over the 100,000 a thread may run without waiting
+    assert not errors(c)
+    assert c.snapshot().output_int_registers[0] == 40000
+    conn.close()

@@ -30,6 +30,7 @@ from rtde_emu.script.values import (
     to_float,
     to_int,
     to_vector,
+    to_whole,
 )
 
 BANK_SIZES = {"standard": 8, "configurable": 8, "tool": 2}
@@ -120,7 +121,7 @@ def _flag(v: object) -> int:
 
 
 def _tool_voltage(api: RobotApi, a: Args) -> None:
-    api.set_tool_voltage(to_int(a[0], "voltage"))
+    api.set_tool_voltage(to_whole(a[0], "voltage"))  # 24.0 from UR's External Control
 
 
 def _tool_output_mode(api: RobotApi, a: Args) -> None:

@@ -28,6 +28,7 @@ from rtde_emu.script.values import (
     to_int,
     to_pose_list,
     to_vector,
+    to_whole,
 )
 
 # OptiMove (optimovej/optimovel, PolyScope 5.21+): a and v are fractions (0, 1] of what the
@@ -162,12 +163,9 @@ def _force_mode(api: RobotApi, a: Args) -> None:
     selection = [int(x) for x in to_vector(a[1], 6, "selection_vector")]
     if any(x not in (0, 1) for x in selection):
         raise ScriptValueError("force_mode: selection_vector elements must be 0 or 1")
-    # UR's External Control script computes the type as raw / MULT_jointstate, a float (2.0),
-    # and the controller takes it: a whole float counts as its int (a fraction is refused)
-    t = to_float(a[3], "type")
-    if t not in (1.0, 2.0, 3.0):
+    kind = to_whole(a[3], "type")  # 2.0 from UR's External Control script
+    if kind not in (1, 2, 3):
         raise ScriptValueError(f"force_mode: type must be 1, 2 or 3, got {a[3]}")
-    kind = int(t)
     api.force_mode(
         frame, selection, to_vector(a[2], 6, "wrench"), kind, to_vector(a[4], 6, "limits")
     )
