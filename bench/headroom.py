@@ -530,17 +530,25 @@ MOVE_START_LIMIT_US = 1000.0
 
 def move_starts(rounds: int = MOVE_ROUNDS) -> dict[str, dict[str, float]]:
     """Target 8, in this process: for each program of MOVE_PROGRAMS, loaded at rest from the
-    home pose, the longest ``Controller.tick()`` from the one in which the arm starts to move
-    (its target joint speeds leave zero) to the TICKS_AFTER_START after it (microseconds, wall
-    clock, that tick's own CPU time, and its place after the start), worst and median over
+    home pose, the longest ``Controller.tick()`` from the program's first tick (where the move
+    is issued and planned) to TICKS_AFTER_START after the one in which the arm starts to move
+    (its target joint speeds leave zero) (microseconds, wall clock, that tick's own CPU time,
+    and its place counted from the program's first tick), worst and median over
     ``rounds``, and the most CPU time one of those ticks took (the emulator's own work, whatever
     the machine's load); for BLENDED also the ticks after those, to the program's end. Every
-    round resets the robot first."""
+    round resets the robot first. The controller has a planner thread, as in the emulator
+    (controller/planning.py): a move starts in the first tick after its plan is ready."""
     from rtde_emu.app import build_controller, build_plant
     from rtde_emu.config import Config
+    from rtde_emu.server.worker import DaemonWorker
 
     cfg = Config()
     c = build_controller(cfg, build_plant(cfg))
+    # as the emulator runs it (app.py): moves planned on a thread of their own, and the GIL's
+    # switch interval the app sets, so that the ticks measured here are the ones it would run
+    c.planner = DaemonWorker("bench-planner")
+    switch = sys.getswitchinterval()
+    sys.setswitchinterval(0.0002)
     c.run_for(1.0)
     pc, cpu = time.perf_counter_ns, time.thread_time_ns
     names = [*MOVE_PROGRAMS, f"{BLENDED} to its end"]
@@ -564,7 +572,8 @@ def move_starts(rounds: int = MOVE_ROUNDS) -> dict[str, dict[str, float]]:
                         break  # no motion within 1 s: none recorded (the table says so)
                     continue
                 if len(ticks) == started + TICKS_AFTER_START + 1:
-                    window = ticks[started:]
+                    window = ticks  # from the program's first tick: a plan is made before
+                    # the arm starts to move (while it holds), on the planner thread
                     worst[name].append(max((w, u, k) for k, (w, u) in enumerate(window)))
                     most_cpu[name] = max(most_cpu[name], *(u for _, u in window))
                     if name != BLENDED:
@@ -576,6 +585,8 @@ def move_starts(rounds: int = MOVE_ROUNDS) -> dict[str, dict[str, float]]:
                 w, u, k = max((w, u, k) for k, (w, u) in enumerate(later))
                 worst[names[-1]].append((w, u, k + TICKS_AFTER_START + 1))
                 most_cpu[names[-1]] = max(most_cpu[names[-1]], *(u for _, u in later))
+    sys.setswitchinterval(switch)
+    c.planner.shutdown(wait=False)
     out = {}
     for name, w in worst.items():
         if len(w) < rounds:
