@@ -1,7 +1,7 @@
 """Per-tick cost of force mode, freedrive and direct torque next to position control doing the
 same physical thing (UR3e, default scene, MuJoCo plant awake in every case).
 
-    PYTHONPATH=. python bench/force.py [seconds per round] [rounds]
+    PYTHONPATH=. python bench/force.py [seconds per round] [rounds]    # defaults 0.2 40
 
 Each case runs a URScript loop that commands every cycle, and each mode is compared with a
 position-control reference in the same physical situation, so that the excess is what the
@@ -16,11 +16,13 @@ mode's controller costs:
 * direct torque of zero (the arm holds by gravity compensation), against a ``servoj`` in free
   air.
 
-A figure is the median over the rounds of a round's mean CPU time of ``Controller.tick()``
-(this thread's, ``time.thread_time``: other processes on the machine do not count in it, a
-wall clock would charge them to whichever case ran beside them) after a warm-up; the cases
-alternate round by round, so that what load remains (caches, frequency) reaches every case
-alike.
+A round's figure is its mean CPU time of ``Controller.tick()`` (this thread's,
+``time.thread_time``: other processes on the machine do not count in it, a wall clock would
+charge them to whichever case ran beside them) after a warm-up; the cases alternate round by
+round, so that what load remains reaches every case alike. Printed: the median of the rounds
+and their floor (10th percentile: the rounds least disturbed by the machine; on a shared VM a
+round's CPU time still varies by +-20 % with what runs beside it, and the floor is the
+steadier figure of what the code itself costs). Defaults: 40 rounds of 0.2 s.
 """
 
 from __future__ import annotations
@@ -81,8 +83,8 @@ def _round(c: Controller, push: list[float] | None, seconds: float) -> float:
 
 
 def main() -> None:
-    seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 1.0
-    rounds = int(sys.argv[2]) if len(sys.argv) > 2 else 5
+    seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 0.2
+    rounds = int(sys.argv[2]) if len(sys.argv) > 2 else 40
     free = "position, free air (servoj)"
     cases = {  # name: (controller, push, reference name)
         free: (_controller(SERVO_HOLD, None), None, None),
@@ -106,10 +108,16 @@ def main() -> None:
         for name, (c, push, _ref) in cases.items():
             samples[name].append(_round(c, push, seconds))
     median = {name: statistics.median(v) for name, v in samples.items()}
+    floor = {name: statistics.quantiles(v, n=10)[0] for name, v in samples.items()}
+    print(f"{'':28s} {'median':>8s} {'floor':>8s}   (us per tick; over position control)")
     for name, (_c, _push, ref) in cases.items():
-        extra = "" if ref is None else f"  ({median[name] - median[ref]:+7.1f} us over {ref})"
-        spread = f"[{min(samples[name]):.0f}..{max(samples[name]):.0f}]"
-        print(f"{name:28s} {median[name]:8.1f} us/tick {spread:>12s}{extra}")
+        extra = ""
+        if ref is not None:
+            extra = (
+                f"  median {median[name] - median[ref]:+7.1f}, floor "
+                f"{floor[name] - floor[ref]:+7.1f} over {ref}"
+            )
+        print(f"{name:28s} {median[name]:8.1f} {floor[name]:8.1f}{extra}")
 
 
 if __name__ == "__main__":
