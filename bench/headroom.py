@@ -66,11 +66,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from _root import ROOT
 
-from tests.fuzz.harness import kill_process  # noqa: E402 - after the path
-from tests.fuzz.monitor import _request  # noqa: E402 - one RTDE handshake helper for both
+from rtde_emu.testing import RobotDidNotStart, launch, stop_process
+from tests.support.rtde import request as _request  # one RTDE handshake helper for all
 
 TICK_S = 0.002
 RTDE_PORT, REALTIME_PORT, DASHBOARD_PORT, CAMERA_PORT = 30004, 30003, 29999, 4242
@@ -343,28 +342,16 @@ def start_emulator(
     scheduler then shares the CPU between it and other sessions as between separate jobs)."""
     if not free(host):
         raise SystemExit(f"{host} is already serving; pick other addresses")
-    proc = subprocess.Popen(
-        [python, "-m", "rtde_emu", "--host", host, *extra],
-        cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-        start_new_session=new_session,
-    )  # fmt: skip
-    deadline = time.monotonic() + 30.0
-    while time.monotonic() < deadline:
-        if proc.poll() is not None:
-            err = proc.stderr.read().decode(errors="replace") if proc.stderr else ""
-            raise SystemExit(f"emulator on {host} exited with {proc.returncode}:\n{err}")
-        try:
-            with socket.create_connection((host, DASHBOARD_PORT), timeout=0.5) as s:
-                s.settimeout(2.0)
-                if s.recv(64).startswith(b"Connected:"):
-                    return proc, time.monotonic()
-        except OSError:
-            time.sleep(0.02)
-    proc.kill()
-    raise SystemExit(f"emulator on {host} did not come up within 30 s")
+    try:
+        proc = launch(
+            host, *extra, python=python, cwd=ROOT, poll_s=0.02, start_new_session=new_session
+        )
+    except RobotDidNotStart as exc:
+        raise SystemExit(f"emulator on {host}: {exc}") from None
+    return proc, time.monotonic()
 
 
-stop = kill_process  # SIGTERM, then SIGKILL after 5 s
+stop = stop_process  # SIGTERM, then SIGKILL after 5 s
 
 
 def cpu_seconds(pid: int) -> float:

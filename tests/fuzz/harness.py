@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from tests.support.dashboard import ask
-from tests.support.launcher import Claim, spawn, stop_process, try_claim, wait_serving
+from tests.support.launcher import Claim, spawn, try_claim, wait_serving
 from tests.support.rtde import RtdeClient
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -277,6 +277,3 @@ def wait_port(host: str, port: int, timeout: float = 5.0) -> None:
             return
         time.sleep(0.02)
     raise TimeoutError(f"{host}:{port} does not accept connections")
-
-
-kill_process = stop_process  # the name bench/headroom.py imports it by

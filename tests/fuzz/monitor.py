@@ -34,7 +34,6 @@ import time
 from dataclasses import dataclass, field
 
 from tests.support.rtde import RtdeClient
-from tests.support.rtde import request as _request  # noqa: F401 - bench/headroom.py's name
 
 RTDE_PORT = 30004
 DASHBOARD_PORT = 29999
