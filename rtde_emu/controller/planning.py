@@ -43,18 +43,13 @@ class PlanRefusal(enum.Enum):
 class PlannedMotion:
     """The motion slot's occupant while a plan is being made off the tick."""
 
-    __slots__ = ("_future", "refusal", "error", "planned", "speed_scale")
+    __slots__ = ("_future", "refusal", "error", "planned")
 
     def __init__(self, future: Future[Any], refusal: PlanRefusal) -> None:
         self._future = future
         self.refusal = refusal
         self.error: str | None = None  # the plan's MotionError / ValueError text, once failed
         self.planned: object | None = None  # the motion, once ready
-        self.speed_scale = 1.0  # set by the controller every tick, as on any motion
-
-    # a motion in the slot reads as one that has not started yet
-    done = False
-    elapsed = 0.0
 
     def poll(self) -> bool:
         """True once the plan has come back (``planned`` or ``error`` set)."""
@@ -70,9 +65,6 @@ class PlannedMotion:
             self.error = str(exc)
             self.refusal = PlanRefusal.RUNTIME_ERROR
         return True
-
-    def stop(self, a: float) -> None:
-        """Nothing moves yet: a stop has nothing to decelerate (the slot is emptied)."""
 
 
 def submit_plan(

@@ -70,10 +70,8 @@ def _movec(api: RobotApi, a: Args) -> Generator[None, None, None]:
         target, is_pose = motion_target(value)
         points.append(target if is_pose else api.get_forward_kin(target, None))
     acc, vel, r = (to_float(a[i], n) for i, n in ((2, "a"), (3, "v"), (4, "r")))
-    # The controller takes an integral float for mode: UR's External Control script passes
-    # raw_point[15] / MULT_jointstate (a float) and URSim runs it.
-    raw = a[5]
-    mode = int(raw) if type(raw) is float and raw in (0.0, 1.0) else to_int(raw, "mode")
+    # UR's External Control script passes raw_point[15] / MULT_jointstate (a float)
+    mode = to_whole(a[5], "mode")
     if mode not in (0, 1):
         raise ScriptValueError(f"movec: mode must be 0 or 1, got {mode}")
     yield from wait_motion(api.movec(points[0], points[1], acc, vel, r, mode))
