@@ -80,3 +80,45 @@ CORE = [p for p in MODULES if _part(p) in {"state", "protocol", "script", "physi
 def test_codecs_and_core_have_no_io_or_clock(path: Path) -> None:
     for name in _imports(path):
         assert name.split(".")[0] not in FORBIDDEN_IN_CORE, f"{path} imports {name}"
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(PKG.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _module_graph() -> dict[str, set[str]]:
+    """Module -> the package modules it imports: every import statement, also those under
+    ``TYPE_CHECKING`` and inside functions. ``from package import submodule`` counts as the
+    submodule (Python runs a package's ``__init__`` before any of its modules anyway)."""
+    paths = {_module_name(p): p for p in PKG.rglob("*.py")}
+    graph: dict[str, set[str]] = {}
+    for name, path in paths.items():
+        deps: set[str] = set()
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            if isinstance(node, ast.Import):
+                deps.update(a.name for a in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                for a in node.names:
+                    sub = f"{node.module}.{a.name}"
+                    deps.add(sub if sub in paths else node.module)
+        graph[name] = {d for d in deps if d in paths and d != name}
+    return graph
+
+
+def test_no_import_cycle_between_modules() -> None:
+    graph = _module_graph()
+    done: set[str] = set()
+
+    def visit(name: str, trail: list[str]) -> None:
+        if name in trail:
+            cycle = trail[trail.index(name) :] + [name]
+            pytest.fail("import cycle: " + " -> ".join(cycle))
+        if name in done:
+            return
+        for dep in sorted(graph[name]):
+            visit(dep, [*trail, name])
+        done.add(name)
+
+    for name in sorted(graph):
+        visit(name, [])

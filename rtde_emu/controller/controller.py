@@ -17,8 +17,16 @@ longer than a tick) and only the compiled program crosses into the tick. URScrip
 generators stepped once per tick by the interpreter; motion commands return handles that the
 interpreter polls, so blocking moves, ``sleep`` and ``sync`` cost nothing between ticks.
 
-Order inside one tick: inbox, mode timers, program step, motion setpoint, gripper command,
-physics step, readback, snapshot. Robot time is ``step / 500`` seconds, an exact 2 ms grid.
+Order inside one tick (:meth:`Controller.prepare_tick`, the plant's step,
+:meth:`Controller.finish_tick`): the inbox; the mode timers; the script API's duties (joint
+history, devices and sockets, encoders, RTDE watchdogs); the program step (every script cycle:
+every tick, every fourth on a CB3); the motion setpoint; the tracking offsets; force control;
+the gripper command; the physics step; the gripper's readback; collisions and force limits;
+the snapshot. Robot time is ``step / 500`` seconds, an exact 2 ms grid.
+
+The controller is composed of parts it owns (controller/parts.py: the arm's setpoint and
+motion, the program slot, the message log; beside the mode machine, registers, gripper,
+control policy, force control and the script API); docs/architecture.md draws who owns what.
 """
 
 from __future__ import annotations
@@ -43,7 +51,7 @@ from rtde_emu.controller.modes import (
     RobotEvent,
     SafetyEvent,
 )
-from rtde_emu.controller.planning import PlannedMotion, PlanRefusal
+from rtde_emu.controller.parts import ArmSetpoint, MessageLog, ProgramSlot
 from rtde_emu.controller.policy import ControlPolicy, Entry, Refusal
 from rtde_emu.controller.programs import (
     LoadedProgram,
@@ -52,7 +60,7 @@ from rtde_emu.controller.programs import (
     compile_cached,
 )
 from rtde_emu.controller.registers import InputClaims, Registers
-from rtde_emu.controller.script_api import MotionHandleImpl, ScriptApi
+from rtde_emu.controller.script_api import ScriptApi
 from rtde_emu.controller.snapshot import SnapshotDerivation, build_snapshot
 from rtde_emu.controller.start_state import StartState, resolve_start
 from rtde_emu.controller.world import (
@@ -63,11 +71,9 @@ from rtde_emu.controller.world import (
 )
 from rtde_emu.physics.plant import Plant
 from rtde_emu.physics.robots import UR3E, RobotModel
-from rtde_emu.physics.trajectory import MotionError, plan_stop
 from rtde_emu.script import (
     RUNTIME_TOO_MUCH_BEHIND,
     Interpreter,
-    MotionHandle,
     Program,
     ScriptRuntimeError,
     ScriptSyntaxError,
@@ -90,14 +96,10 @@ T = TypeVar("T")
 HOME_Q = (0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0)
 """Joint positions the arm boots in: elbow up, tool pointing down, clear of the table."""
 
-_ZERO6 = np.zeros(6)
-_ZERO6.setflags(write=False)  # shared by every hold: nobody may write into it
 
 PROTECTIVE_STOP_DECEL = 15.0  # rad/s^2: a category-2 stop brings the arm to rest quickly
 PAUSE_RAMP_S = 0.3  # s: a paused program's motion slows to rest (and resumes) over this time
 PROGRAM_REPLACED_DECEL = 10.0  # rad/s^2: stop of the motion a replaced program owned
-MESSAGE_BACKLOG = 1000
-RETIRED_MAX = 64  # programs kept for take_retired() when nobody takes them
 
 
 class Controller:
@@ -139,55 +141,37 @@ class Controller:
         self.external_control: tuple[str, int] = (DEFAULT_HOST, DEFAULT_PORT)
         self._inbox: collections.deque[Callable[[], None]] = collections.deque()
         self._outcomes: list[tuple[Future[Any], bool, object]] = []  # resolved by settle()
-        self._messages: collections.deque[RobotMessage] = collections.deque(maxlen=MESSAGE_BACKLOG)
-        self._msg_seq = 0
-        self._drained: tuple[tuple[int, int], tuple[RobotMessage, ...]] = ((-1, -1), ())
+        self.log = MessageLog()  # robot messages for the primary clients and the log
         self._step = 0
-        self._modes = ModeMachine()
-        self._modes.listener = self._on_mode_event
-        self._waiting_program: Program | None = None  # sent while the brakes were releasing
-        self._play_generation = 0  # bumped by stop: a pending External Control play is void
+        self.modes = ModeMachine()
+        self.modes.listener = self._on_mode_event
         if cold_boot:
-            self._modes.robot_mode = RobotMode.POWER_OFF
-        self._regs = Registers()
-        self._gripper = RobotiqGripper(start_activated=gripper_activated)
+            self.modes.robot_mode = RobotMode.POWER_OFF
+        self.slot = ProgramSlot()  # the running and the loaded program (controller/parts.py)
+        self.registers = Registers()
+        self.gripper = RobotiqGripper(start_activated=gripper_activated)
         # force mode, freedrive, direct torque and the flange sensor (controller/force.py); a
         # scene or installation that declares no payload boots with the simulated tool's own
-        self._force = ForceControl(self)
+        self.force = ForceControl(self)
         if not start.payload_declared:
-            boot_payload = self._force.boot_payload()
+            boot_payload = self.force.boot_payload()
             if boot_payload is not None:
                 start = dataclasses.replace(
                     start, payload=boot_payload[0], payload_cog=boot_payload[1],
                     payload_declared=True,
                 )  # fmt: skip
                 self.start = start
-        self._tcp = start.tcp
+        # the commanded arm: setpoint, motion, TCP and payload (controller/parts.py)
+        self.arm = ArmSetpoint(start.q, start.tcp, start.payload, start.payload_cog)
         self.tool_voltage = start.tool_voltage  # URScript set_tool_voltage (0, 12 or 24 V)
-        self._payload = start.payload
-        self._payload_cog = start.payload_cog
-        self._target_q = np.array(start.q, dtype=float)
-        self._target_qd = np.zeros(6)
-        self._target_qdd = np.zeros(6)
-        self._motion: Any = None
         # where movel/movep/movec are planned: an executor (the app's planner thread), or None
         # to plan in the call (controller/planning.py)
         self.planner: Executor | None = None
-        self._program: Program | None = None
-        self._interp: Interpreter | None = None
-        self._runtime = RuntimeState.STOPPED
-        self._program_name = ""
         self.programs = ProgramStore(programs_dir)  # dashboard load/play (controller/programs.py)
-        self._loaded: LoadedProgram | None = None
-        self._retired: collections.deque[object] = collections.deque()  # freed elsewhere
-        self._paused = False
-        self._pause_scale = 1.0  # ramps to 0 on pause: motion slows down along its path
-        self._api = ScriptApi(self)
-        self._api.gravity = start.gravity  # the installation's mounting
+        self.api = ScriptApi(self, self.force)  # the controller as URScript sees it
+        self.api.devices.gravity = start.gravity  # the installation's mounting
         self._collisions = CollisionWatch()
         self._derivation = SnapshotDerivation(model)
-        self._held_q: np.ndarray | None = None  # the setpoint the plant holds (identity)
-        self._jumped = False  # the arm was put elsewhere this tick: no previous snapshot
         self.plant.reset(start.q)
         self._collisions.check(self.plant.arm_collisions(), armed=False)  # boot contacts
         self._snapshot = self._build_snapshot()
@@ -206,31 +190,12 @@ class Controller:
         return self._step / 500.0
 
     def drain_messages(self, after_seq: int) -> Sequence[RobotMessage]:
-        """Messages with ``seq > after_seq`` (callers keep the last seq they saw).
-
-        Every primary client asks for the same messages after every tick that published some:
-        the answer is remembered for the next caller with the same ``after_seq``, and the
-        backlog is not walked in Python (200 clients and a 1,000-message backlog cost the loop
-        0.2 s per second when each call filtered the whole backlog).
-        """
-        if self._drained[0] == (after_seq, self._msg_seq):
-            return self._drained[1]
-        # The tick appends while servers call this: the answer is read off one copy of the
-        # backlog (list(deque) is one C call), never off ``_msg_seq`` read before the copy
-        # (a message appended in between pushed the oldest wanted one out of a slice counted
-        # from it: 1 of 120 refusals never reached a primary client on a loaded machine).
-        # Sequence numbers are consecutive in the backlog.
-        backlog = list(self._messages)
-        if not backlog or backlog[-1].seq <= after_seq:
-            return ()
-        last = backlog[-1].seq
-        out = tuple(backlog[-min(last - after_seq, len(backlog)) :])
-        self._drained = ((after_seq, last), out)
-        return out
+        """Messages with ``seq > after_seq`` (callers keep the last seq they saw)."""
+        return self.log.drain(after_seq)
 
     @property
     def last_message_seq(self) -> int:
-        return self._msg_seq
+        return self.log.last_seq
 
     # ------------------------------------------------------------------ command plumbing
     def submit(self, fn: Callable[[], T]) -> Future[T]:
@@ -253,6 +218,11 @@ class Controller:
         self._inbox.append(run)
         return fut
 
+    def later(self, fn: Callable[[], object]) -> None:
+        """Run ``fn`` at the start of the next tick (tick thread: what cannot happen inside
+        the program's own step, such as stopping it; no future to resolve)."""
+        self._inbox.append(fn)  # type: ignore[arg-type]
+
     def settle(self) -> None:
         """Resolve the futures of the commands the last tick ran (the runner calls it after the
         streams went out; :meth:`tick` does it itself unless told not to)."""
@@ -268,8 +238,8 @@ class Controller:
         """Apply one RTDE input package in the coming control cycle."""
 
         def apply() -> None:
-            self._regs.apply_rtde_inputs(values)
-            self._api.note_inputs(values)  # for rtde_set_watchdog
+            self.registers.apply_rtde_inputs(values)
+            self.api.note_inputs(values)  # for rtde_set_watchdog
 
         self._inbox.append(apply)
 
@@ -286,7 +256,7 @@ class Controller:
             return self.refuse_script(exc.message, exc.line, exc.column)
         # Built here too: an interpreter analyses the whole program first (70 ms for a
         # 20,000-line one), which the tick must not wait for. It touches nothing until stepped.
-        interp = Interpreter(program, self._api)
+        interp = Interpreter(program, self.api)
         return self.submit(lambda: self._start_program(program, interp))
 
     def refuse_script(self, message: str, line: int = 1, column: int = 1) -> Future[str]:
@@ -294,7 +264,7 @@ class Controller:
         (also for script the servers could not hand over: a program over their size limit)."""
 
         def report() -> str:
-            self._publish(MessageKind.RUNTIME_EXCEPTION, message, line=line, column=column)
+            self.publish(MessageKind.RUNTIME_EXCEPTION, message, line=line, column=column)
             return message
 
         return self.submit(report)
@@ -327,7 +297,7 @@ class Controller:
         refusal = self.policy.refusal(entry, what)
         if refusal is not None and refusal.published:
             self.submit(
-                lambda: self._publish(
+                lambda: self.publish(
                     MessageKind.ERROR_CODE, refusal.text, code=refusal.code, level=2
                 )
             )
@@ -343,7 +313,7 @@ class Controller:
         once IDLE is reached."""
 
         def run() -> bool:
-            if not self._modes.powered:
+            if not self.modes.powered:
                 self._robot_event(RobotEvent.POWER_ON)
             return self._robot_event(RobotEvent.BRAKE_RELEASE)
 
@@ -351,14 +321,14 @@ class Controller:
 
     def power_off(self) -> Future[bool]:
         def run() -> bool:
-            self._stop_program("power off")
-            self._motion = None
-            stopped = self._modes.safety_mode is SafetyMode.PROTECTIVE_STOP
+            self.end_program("power off")
+            self.arm.motion = None
+            stopped = self.modes.safety_mode is SafetyMode.PROTECTIVE_STOP
             ok = self._robot_event(RobotEvent.POWER_OFF)
             if (
-                stopped and self._modes.safety_mode is SafetyMode.NORMAL
+                stopped and self.modes.safety_mode is SafetyMode.NORMAL
             ):  # modes.py: power off ends it
-                self._publish(
+                self.publish(
                     MessageKind.SAFETY,
                     "Protective stop cleared by power off",
                     code=int(SafetyMode.NORMAL),
@@ -381,14 +351,14 @@ class Controller:
         """
 
         def run() -> bool:
-            if self._modes.safety_mode is not SafetyMode.PROTECTIVE_STOP:
+            if self.modes.safety_mode is not SafetyMode.PROTECTIVE_STOP:
                 return True
-            if lockout and not self._modes.can_unlock(self.time_s):
+            if lockout and not self.modes.can_unlock(self.time_s):
                 return False
-            self._modes.safety_event(
+            self.modes.safety_event(
                 SafetyEvent.UNLOCK_PROTECTIVE_STOP, self.time_s, lockout=lockout
             )
-            self._publish(
+            self.publish(
                 MessageKind.SAFETY, "Protective stop released", code=int(SafetyMode.NORMAL)
             )
             return True
@@ -399,10 +369,10 @@ class Controller:
         """Dashboard ``restart safety``: clears safety faults and leaves the arm powered off."""
 
         def run() -> bool:
-            self._stop_program("restart safety")
-            self._motion = None
+            self.end_program("restart safety")
+            self.arm.motion = None
             try:
-                self._modes.safety_event(SafetyEvent.RESTART_SAFETY, self.time_s)
+                self.modes.safety_event(SafetyEvent.RESTART_SAFETY, self.time_s)
             except IllegalTransition:
                 return False
             return True
@@ -410,83 +380,82 @@ class Controller:
         return self.submit(run)
 
     def protective_stop(self, reason: str) -> Future[None]:
-        return self.submit(lambda: self._protective_stop(reason))
+        return self.submit(lambda: self.enter_protective_stop(reason))
 
     # -- fault injection (dashboard "emu ..." commands, ``rtde-emu fault``): stops a client
     # must survive. Each publishes a safety-mode robot message, like the real controller.
+    def _safety_command(
+        self,
+        event: SafetyEvent,
+        text: str,
+        mode: SafetyMode,
+        level: int = 1,
+        then: Callable[[], None] | None = None,
+        *,
+        idempotent: bool = False,
+    ) -> Future[bool]:
+        """The mode machine takes ``event`` (False if it may not), ``then`` runs, and the
+        safety message ``text`` is published with ``mode``'s code. ``idempotent``: already in
+        ``mode`` is success, with nothing done."""
+
+        def run() -> bool:
+            if idempotent and self.modes.safety_mode is mode:
+                return True
+            try:
+                self.modes.safety_event(event, self.time_s)
+            except IllegalTransition:
+                return False
+            if then is not None:
+                then()
+            self.publish(MessageKind.SAFETY, text, code=int(mode), level=level)
+            return True
+
+        return self.submit(run)
+
     def safeguard_stop(self, reason: str = "Safeguard stop") -> Future[bool]:
         """Category 2 stop: the arm stays powered; a running program pauses."""
 
-        def run() -> bool:
-            try:
-                self._modes.safety_event(SafetyEvent.SAFEGUARD_STOP, self.time_s)
-            except IllegalTransition:
-                return False
-            if self._interp is not None and not self._paused:
-                self._paused = True
-                self._runtime = RuntimeState.PAUSING
-                self._publish(MessageKind.KEY, self._program_name, title="PROGRAM_XXX_PAUSED")
-            elif self._interp is None:
-                self._begin_stop(PROTECTIVE_STOP_DECEL)
-            self._publish(MessageKind.SAFETY, reason, code=int(SafetyMode.SAFEGUARD_STOP), level=2)
-            return True
+        def pause_or_stop() -> None:
+            if self.slot.interp is None:
+                self.arm.begin_stop(PROTECTIVE_STOP_DECEL)
+            else:
+                self.pause_now()
 
-        return self.submit(run)
+        return self._safety_command(
+            SafetyEvent.SAFEGUARD_STOP, reason, SafetyMode.SAFEGUARD_STOP, 2, pause_or_stop
+        )
 
     def safeguard_reset(self) -> Future[bool]:
         """The safeguard input is closed again: safety NORMAL, a paused program waits for play."""
-
-        def run() -> bool:
-            try:
-                self._modes.safety_event(SafetyEvent.SAFEGUARD_RESET, self.time_s)
-            except IllegalTransition:
-                return False
-            self._publish(MessageKind.SAFETY, "Safeguard stop reset", code=int(SafetyMode.NORMAL))
-            return True
-
-        return self.submit(run)
+        return self._safety_command(
+            SafetyEvent.SAFEGUARD_RESET, "Safeguard stop reset", SafetyMode.NORMAL
+        )
 
     def emergency_stop(self, reason: str = "Robot emergency stop") -> Future[bool]:
-        """The program stops and the arm is powered off where it stands."""
+        """The program stops and the arm is powered off where it stands (again: nothing)."""
 
-        def run() -> bool:
-            if self._modes.safety_mode is SafetyMode.ROBOT_EMERGENCY_STOP:
-                return True
-            try:
-                self._modes.safety_event(SafetyEvent.EMERGENCY_STOP, self.time_s)
-            except IllegalTransition:
-                return False
-            self._stop_program("emergency stop")
-            self._motion = None
-            self._publish(
-                MessageKind.SAFETY, reason, code=int(SafetyMode.ROBOT_EMERGENCY_STOP), level=3
-            )
-            return True
+        def stop() -> None:
+            self.end_program("emergency stop")
+            self.arm.motion = None
 
-        return self.submit(run)
+        return self._safety_command(
+            SafetyEvent.EMERGENCY_STOP, reason, SafetyMode.ROBOT_EMERGENCY_STOP, 3, stop,
+            idempotent=True,
+        )  # fmt: skip
 
     def emergency_release(self) -> Future[bool]:
         """The emergency stop button is released: safety NORMAL, the arm stays powered off."""
-
-        def run() -> bool:
-            try:
-                self._modes.safety_event(SafetyEvent.EMERGENCY_RELEASE, self.time_s)
-            except IllegalTransition:
-                return False
-            self._publish(
-                MessageKind.SAFETY, "Emergency stop released", code=int(SafetyMode.NORMAL)
-            )
-            return True
-
-        return self.submit(run)
+        return self._safety_command(
+            SafetyEvent.EMERGENCY_RELEASE, "Emergency stop released", SafetyMode.NORMAL
+        )
 
     def stop_program(self) -> Future[bool]:
         """Stop the running program (dashboard ``stop``, primary ``stop program``); a program
         still fetching its External Control script does not start."""
 
         def run() -> bool:
-            self._play_generation += 1
-            return self._stop_program("stopped")
+            self.slot.generation += 1
+            return self.end_program("stopped")
 
         return self.submit(run)
 
@@ -504,32 +473,29 @@ class Controller:
         # each part resets itself (modes.py, registers.py, gripper.py, script_api.py, the plant)
         start = self.start
         cold_boot, remote_control = self._boot
-        self._play_generation += 1  # a play still fetching External Control is void
-        self._stop_program("reset")
-        self._motion = None
-        self._retire(self._loaded)
-        self._loaded = None
-        self._retire(self._program)
-        self._program = None
-        self._program_name = ""
-        self._runtime = RuntimeState.STOPPED
-        self._paused = False
-        self._pause_scale = 1.0
-        self._modes.reset(cold_boot=cold_boot)
+        self.slot.generation += 1  # a play still fetching External Control is void
+        self.end_program("reset")
+        self.slot.retire(self.slot.loaded)
+        self.slot.loaded = None
+        self.slot.retire(self.slot.program)
+        self.slot.program = None
+        self.slot.name = ""
+        self.slot.runtime = RuntimeState.STOPPED
+        self.slot.paused = False
+        self.slot.pause_scale = 1.0
+        self.modes.reset(cold_boot=cold_boot)
         self.policy.remote_control = remote_control
-        self._regs.reset()
-        self._gripper.reset()
-        self._api.reset()
+        self.policy.operational_mode = "NONE"
+        self.registers.reset()
+        self.gripper.reset()
+        self.force.reset()
+        self.api.reset()
         self._apply_installation()
         self.tool_voltage = start.tool_voltage
-        self._target_q = np.array(start.q, dtype=float)
-        self._target_qd = _ZERO6
-        self._target_qdd = _ZERO6
-        self._held_q = None  # the plant is told the hold again
+        self.arm.place(start.q)  # no motion; the plant is told the hold again
         self.plant.reset(start.q)
         self._collisions.check(self.plant.arm_collisions(), armed=False)  # boot contacts
-        self._jumped = True
-        self._publish(MessageKind.TEXT, "Robot reset to its start state (emulator)")
+        self.publish(MessageKind.TEXT, "Robot reset to its start state (emulator)")
 
     def _apply_installation(self) -> None:
         # The installation's TCP, payload and mounting (gravity). PolyScope's translation of a
@@ -540,10 +506,10 @@ class Controller:
         # (--installation, else the scene's); the dashboard's `load installation` does not
         # replace it here.
         start = self.start
-        self._api.gravity = start.gravity
-        self._tcp = start.tcp
-        self._payload = start.payload
-        self._payload_cog = start.payload_cog
+        self.api.devices.gravity = start.gravity
+        self.arm.tcp = start.tcp
+        self.arm.payload = start.payload
+        self.arm.payload_cog = start.payload_cog
 
     @property
     def script_cycle_ticks(self) -> int:
@@ -553,7 +519,7 @@ class Controller:
     # -- dashboard programs: load / play / pause (bookkeeping in controller/programs.py)
     @property
     def loaded_program(self) -> LoadedProgram | None:
-        return self._loaded
+        return self.slot.loaded
 
     def load_program(self, name: str) -> Future[LoadedProgram]:
         """Compile a program from the programs folder (caller's thread) and make it the loaded one.
@@ -563,8 +529,8 @@ class Controller:
         loaded = self.programs.load(name, self.software_version)
 
         def run() -> LoadedProgram:
-            self._retire(self._loaded)
-            self._loaded = loaded
+            self.slot.retire(self.slot.loaded)
+            self.slot.loaded = loaded
             return loaded
 
         return self.submit(run)
@@ -579,29 +545,29 @@ class Controller:
         result: Future[bool] = Future()
 
         def run() -> None:
-            if self._paused and self._interp is not None:
-                if not self._modes.can_move:
+            if self.slot.paused and self.slot.interp is not None:
+                if not self.modes.can_move:
                     result.set_result(False)  # e.g. still safeguard stopped
                     return
-                self._paused = False
-                self._runtime = RuntimeState.RESUMING
+                self.slot.paused = False
+                self.slot.runtime = RuntimeState.RESUMING
                 result.set_result(True)
                 return
-            if self._interp is not None:
+            if self.slot.interp is not None:
                 result.set_result(True)
                 return
-            loaded = self._loaded
-            if loaded is None or not self._modes.can_move:
+            loaded = self.slot.loaded
+            if loaded is None or not self.modes.can_move:
                 result.set_result(False)
                 return
             if loaded.program is not None:
                 self._apply_installation()
                 self._start_program(loaded.program)
-                result.set_result(self._interp is not None)
+                result.set_result(self.slot.interp is not None)
                 return
             threading.Thread(
                 target=self._fetch_external_control,
-                args=(loaded, result, self._play_generation),
+                args=(loaded, result, self.slot.generation),
                 name="external-control",
                 daemon=True,
             ).start()
@@ -622,7 +588,7 @@ class Controller:
             err = str(exc)
 
             def report() -> None:
-                self._publish(MessageKind.RUNTIME_EXCEPTION, err, level=3)
+                self.publish(MessageKind.RUNTIME_EXCEPTION, err, level=3)
                 result.set_result(False)
 
             self._inbox.append(report)
@@ -630,37 +596,37 @@ class Controller:
 
         def start() -> None:
             if (
-                self._loaded is not loaded
-                or self._play_generation != generation  # stopped meanwhile
-                or self._interp is not None
-                or not self._modes.can_move
+                self.slot.loaded is not loaded
+                or self.slot.generation != generation  # stopped meanwhile
+                or self.slot.interp is not None
+                or not self.modes.can_move
             ):
-                result.set_result(self._interp is not None)
+                result.set_result(self.slot.interp is not None)
                 return
             self._apply_installation()
             self._start_program(program)
-            result.set_result(self._interp is not None)
+            result.set_result(self.slot.interp is not None)
 
         self._inbox.append(start)
 
     def pause_program(self) -> Future[bool]:
         """Dashboard ``pause``: the program stops stepping and its motion ramps down to rest."""
+        return self.submit(self.pause_now)
 
-        def run() -> bool:
-            if self._interp is None:
-                return False
-            if not self._paused:
-                self._paused = True
-                self._runtime = RuntimeState.PAUSING
-                self._publish(MessageKind.KEY, self._program_name, title="PROGRAM_XXX_PAUSED")
-            return True
-
-        return self.submit(run)
+    def pause_now(self) -> bool:
+        """:meth:`pause_program` in this tick (tick thread)."""
+        if self.slot.interp is None:
+            return False
+        if not self.slot.paused:
+            self.slot.paused = True
+            self.slot.runtime = RuntimeState.PAUSING
+            self.publish(MessageKind.KEY, self.slot.name, title="PROGRAM_XXX_PAUSED")
+        return True
 
     def gripper_set(self, pairs: Sequence[tuple[str, int]]) -> Future[None]:
         def run() -> None:
             for name, value in pairs:
-                self._gripper.set(name, value)
+                self.gripper.set(name, value)
 
         return self.submit(run)
 
@@ -671,7 +637,7 @@ class Controller:
         w = [float(v) for v in wrench]
         if len(w) != 6 or not all(np.isfinite(w)):
             raise ValueError(f"push needs six finite values, got {wrench!r}")
-        return self.submit(lambda: self._force.push(w, seconds))
+        return self.submit(lambda: self.force.push(w, seconds))
 
     def world_snapshot(self) -> Future[WorldSnapshot]:
         """Object poses and a copy of the simulation state, taken before the next tick."""
@@ -679,7 +645,7 @@ class Controller:
 
     def gripper_state(self) -> Future[GripperState]:
         """The gripper registers after every SET queued before this call has been applied."""
-        return self.submit(self._gripper.snapshot)
+        return self.submit(self.gripper.snapshot)
 
     # ------------------------------------------------------------------ the tick
     def tick(self, *, settle: bool = True) -> RobotState:
@@ -702,33 +668,32 @@ class Controller:
         while inbox:
             inbox.popleft()()
         now = self.time_s
-        self._modes.update(now)
-        self._api.on_tick()  # joint history, RTDE input watchdogs (controller/script_api.py)
+        self.modes.update(now)
+        self.api.on_tick()  # joint history, RTDE input watchdogs (controller/script_api.py)
         if self._step % self.script_cycle_ticks == 0:  # a CB3 runs URScript at 125 Hz
             self._step_program()
         self._step_motion()
-        self._api.apply_offsets()  # conveyor/path/frame tracking (controller/tracking.py)
-        self._force.before_step()  # force mode, freedrive, direct torque (controller/force.py)
-        width, speed, force = self._gripper.command()
+        self.api.tracking.apply_offsets()  # conveyor/path/frame tracking (controller/tracking.py)
+        self.force.before_step()  # force mode, freedrive, direct torque (controller/force.py)
+        width, speed, force = self.gripper.command()
         self.plant.set_gripper_target(width, speed, force)
 
     def finish_tick(self, *, settle: bool = True) -> RobotState:
         """The second half of :meth:`tick`, after the plant stepped: readings, safety, snapshot."""
         g = self.plant.gripper()
-        self._gripper.tick(TICK_S, g.width_m, g.velocity_m_s, g.blocked)
+        self.gripper.tick(TICK_S, g.width_m, g.velocity_m_s, g.blocked)
         pairs = self.plant.arm_collisions()
         hit = self._collisions.check(
-            pairs, armed=self._modes.can_move, tolerate=self._force.tolerated(pairs)
+            pairs, armed=self.modes.can_move, tolerate=self.force.tolerated(pairs)
         )
-        over_limit = self._force.after_step()  # force and torque-control limits
+        over_limit = self.force.after_step()  # force and torque-control limits
         if hit is not None or over_limit is not None:
-            self._protective_stop(collision_message(hit) if hit is not None else str(over_limit))
+            self.enter_protective_stop(
+                collision_message(hit) if hit is not None else str(over_limit)
+            )
             # a collision halts the arm where it is (motors braking at their torque limits),
             # not where a planned stop would have taken it: into the obstacle
-            self._motion = None
-            self._target_q = self.plant.joint_positions()
-            self._target_qd = np.zeros(6)
-            self._target_qdd = np.zeros(6)
+            self.arm.halt_at(self.plant.joint_positions())
         self._step += 1
         self._snapshot = self._build_snapshot()
         if settle:
@@ -744,215 +709,149 @@ class Controller:
     # ------------------------------------------------------------------ internals: modes
     def _robot_event(self, event: RobotEvent) -> bool:
         try:
-            self._modes.robot_event(event, self.time_s)
+            self.modes.robot_event(event, self.time_s)
         except IllegalTransition:
             return False
         return True
 
-    def _protective_stop(self, reason: str, code: int = PROTECTIVE_STOP_CODE) -> None:
-        first = self._modes.safety_mode is not SafetyMode.PROTECTIVE_STOP
+    def enter_protective_stop(self, reason: str, code: int = PROTECTIVE_STOP_CODE) -> None:
+        """Protective stop now (tick thread): the program stops, the arm brakes to rest."""
+        first = self.modes.safety_mode is not SafetyMode.PROTECTIVE_STOP
         try:
-            self._modes.safety_event(SafetyEvent.PROTECTIVE_STOP, self.time_s)
+            self.modes.safety_event(SafetyEvent.PROTECTIVE_STOP, self.time_s)
         except IllegalTransition:
             return
-        self._stop_program("protective stop")
-        self._begin_stop(PROTECTIVE_STOP_DECEL)
+        self.end_program("protective stop")
+        self.arm.begin_stop(PROTECTIVE_STOP_DECEL)
         if first:
-            self._publish(MessageKind.SAFETY, reason, code=int(SafetyMode.PROTECTIVE_STOP), level=3)
+            self.publish(MessageKind.SAFETY, reason, code=int(SafetyMode.PROTECTIVE_STOP), level=3)
             # and the warning-level error code a real controller reports with it (UR's stop
             # recovery guide: "the error codes following this message ... can be the C153 or C157")
-            self._publish(MessageKind.ERROR_CODE, reason, code=code, argument=0, level=2)
+            self.publish(MessageKind.ERROR_CODE, reason, code=code, argument=0, level=2)
 
     # ------------------------------------------------------------------ internals: program
     def _start_program(self, program: Program, interp: Interpreter | None = None) -> None:
-        interp = interp or Interpreter(program, self._api)
+        interp = interp or Interpreter(program, self.api)
         if program.kind == "sec":
             # A secondary program runs to completion within this tick, beside the main program.
             interp.step()
             if not interp.finished:
                 interp.kill()
-                self._publish(
+                self.publish(
                     MessageKind.RUNTIME_EXCEPTION,
                     "Secondary program did not finish within one control cycle",
                 )
             elif interp.error is not None:
                 self._report_error(interp.error)
-            self._retire(interp)  # last: it is freed elsewhere from now on
+            self.slot.retire(interp)  # last: it is freed elsewhere from now on
             return None
-        if not self._modes.can_move and self._modes.heading_to_running:
+        if not self.modes.can_move and self.modes.heading_to_running:
             # Sent while the brakes are being released (UR's client library sends "brake
             # release" and its script back to back): it starts once the arm is RUNNING.
-            self._waiting_program = program
+            self.slot.waiting = program
             return None
-        if not self._modes.can_move:
+        if not self.modes.can_move:
             # UR refuses to start a program unless the arm is running and the safety state normal.
-            self._publish(
+            self.publish(
                 MessageKind.RUNTIME_EXCEPTION,
                 f"Cannot start program {program.name}: robot is in "
-                f"{self._modes.robot_mode.name} / {self._modes.safety_mode.name}",
+                f"{self.modes.robot_mode.name} / {self.modes.safety_mode.name}",
             )
             return None
-        if self._interp is not None:
-            self._stop_program("replaced")
-        if self._program is not program:
-            self._retire(self._program)
-        self._program = program
-        self._interp = interp
-        self._program_name = program.name
-        self._runtime = RuntimeState.PLAYING
-        self._publish(MessageKind.KEY, program.name, title="PROGRAM_XXX_STARTED")
+        if self.slot.interp is not None:
+            self.end_program("replaced")
+        if self.slot.program is not program:
+            self.slot.retire(self.slot.program)
+        self.slot.program = program
+        self.slot.interp = interp
+        self.slot.name = program.name
+        self.slot.runtime = RuntimeState.PLAYING
+        self.publish(MessageKind.KEY, program.name, title="PROGRAM_XXX_STARTED")
         return None
 
     def _on_mode_event(self, event: str) -> None:
         # called by the mode machine from its timers (controller/modes.py)
-        if event == "running" and self._waiting_program is not None:
-            program, self._waiting_program = self._waiting_program, None
+        if event == "running" and self.slot.waiting is not None:
+            program, self.slot.waiting = self.slot.waiting, None
             self._start_program(program)
 
-    def _stop_program(self, why: str) -> bool:
-        self._waiting_program = None
-        if self._interp is None:
+    def end_program(self, why: str) -> bool:
+        """Stop the running program now (tick thread); its motion stops unless a protective
+        stop already brakes it."""
+        self.slot.waiting = None
+        if self.slot.interp is None:
             return True
-        self._interp.kill()
-        self._retire(self._interp)
-        self._interp = None
-        if self._motion is not None and why != "protective stop":
-            self._begin_stop(PROGRAM_REPLACED_DECEL)
-        self._runtime = RuntimeState.STOPPED
-        self._paused = False
-        self._pause_scale = 1.0
-        self._publish(MessageKind.KEY, self._program_name, title="PROGRAM_XXX_STOPPED")
+        self.slot.interp.kill()
+        self.slot.retire(self.slot.interp)
+        self.slot.interp = None
+        if self.arm.motion is not None and why != "protective stop":
+            self.arm.begin_stop(PROGRAM_REPLACED_DECEL)
+        self.slot.runtime = RuntimeState.STOPPED
+        self.slot.paused = False
+        self.slot.pause_scale = 1.0
+        self.publish(MessageKind.KEY, self.slot.name, title="PROGRAM_XXX_STOPPED")
         return True
 
     def _step_program(self) -> None:
-        interp = self._interp
+        interp = self.slot.interp
         if interp is None:
             return
-        if self._paused or self._pause_scale < 1.0:
-            step = -TICK_S / PAUSE_RAMP_S if self._paused else TICK_S / PAUSE_RAMP_S
-            self._pause_scale = min(1.0, max(0.0, self._pause_scale + step))
-            if self._paused:
-                if self._pause_scale == 0.0:
-                    self._runtime = RuntimeState.PAUSED
+        if self.slot.paused or self.slot.pause_scale < 1.0:
+            step = -TICK_S / PAUSE_RAMP_S if self.slot.paused else TICK_S / PAUSE_RAMP_S
+            self.slot.pause_scale = min(1.0, max(0.0, self.slot.pause_scale + step))
+            if self.slot.paused:
+                if self.slot.pause_scale == 0.0:
+                    self.slot.runtime = RuntimeState.PAUSED
                 return
-            if self._pause_scale == 1.0:
-                self._runtime = RuntimeState.PLAYING
+            if self.slot.pause_scale == 1.0:
+                self.slot.runtime = RuntimeState.PLAYING
         try:
             interp.step()
         except Exception as exc:  # noqa: BLE001 - an interpreter fault must not stop the loop
-            self._publish(MessageKind.RUNTIME_EXCEPTION, f"Internal error: {exc!r}")
-            self._stop_program("error")
+            self.publish(MessageKind.RUNTIME_EXCEPTION, f"Internal error: {exc!r}")
+            self.end_program("error")
             return
         if interp.finished:
             if interp.error is not None:
                 self._report_error(interp.error)
-            self._retire(interp)
-            self._interp = None
-            self._runtime = RuntimeState.STOPPED
-            self._publish(MessageKind.KEY, self._program_name, title="PROGRAM_XXX_STOPPED")
-
-    def _retire(self, obj: object) -> None:
-        """Keep a program or interpreter the tick lets go of, for :meth:`take_retired`: freeing
-        a large one (its syntax tree: 10 ms for 300 KB of script) is not the tick's work."""
-        if obj is not None:
-            self._retired.append(obj)
-            if len(self._retired) > RETIRED_MAX:  # nobody takes them (the controller alone)
-                self._retired.popleft()
+            self.slot.retire(interp)
+            self.slot.interp = None
+            self.slot.runtime = RuntimeState.STOPPED
+            self.publish(MessageKind.KEY, self.slot.name, title="PROGRAM_XXX_STOPPED")
 
     def take_retired(self) -> list[object]:
         """Programs and interpreters no longer used, to be freed elsewhere (any thread)."""
-        out = []
-        while self._retired:
-            out.append(self._retired.popleft())
-        return out
+        return self.slot.take_retired()
 
     def _report_error(self, err: ScriptRuntimeError) -> None:
-        self._publish(
+        self.publish(
             MessageKind.RUNTIME_EXCEPTION, err.message, line=err.line, column=err.column, level=3
         )
-        if self._motion is not None:
-            self._begin_stop(PROGRAM_REPLACED_DECEL)
+        if self.arm.motion is not None:
+            self.arm.begin_stop(PROGRAM_REPLACED_DECEL)
         if err.message == RUNTIME_TOO_MUCH_BEHIND:
             # UR answers a thread that overran its time slice with a protective stop too
-            self.submit(lambda: self._protective_stop(RUNTIME_TOO_MUCH_BEHIND))
+            self.later(lambda: self.enter_protective_stop(RUNTIME_TOO_MUCH_BEHIND))
 
     # ------------------------------------------------------------------ internals: motion
-    def _begin_stop(self, decel: float) -> None:
-        if self._motion is None and not np.any(self._target_qd):
-            return
-        self._motion = plan_stop(self._target_q, self._target_qd, decel)
-
-    def _start_motion(self, motion: object) -> MotionHandle:
-        self._motion = motion
-        return MotionHandleImpl(self, motion)
-
-    def _hold(self) -> None:
-        # holding still: tell the plant once (it holds its last setpoint), so a robot at
-        # rest costs nothing here and the plant may sleep (physics/mujoco_plant.py); in
-        # force mode or freedrive the force controller sets the setpoint instead
-        if self._force.sets_target:
-            self._target_qdd = _ZERO6
-            return
-        if self._held_q is not self._target_q or self._target_qd is not _ZERO6:
-            self._target_qd = _ZERO6
-            self._target_qdd = _ZERO6
-            self.plant.set_joint_target(self._target_q, _ZERO6, _ZERO6)
-            self._held_q = self._target_q
-
     def _step_motion(self) -> None:
-        motion = self._motion
-        if motion is None or not self._modes.powered:
-            if not self._modes.powered:
-                self._motion = None
-            self._hold()
-            return
-        if type(motion) is PlannedMotion:
-            if not motion.poll():
-                self._hold()  # the plan is being made off the tick (controller/planning.py)
-                return
-            if motion.error is not None:
-                self._motion = None
-                if motion.refusal is PlanRefusal.PROTECTIVE_STOP:
-                    self._protective_stop(motion.error)
-                # else the motion handle raises the error at the call (script_api.py)
-                self._hold()
-                return
-            motion = self._motion = motion.planned  # ready: it starts in this tick
-        # The speed slider scales time, not the path: the motion reports its own scaled speeds.
-        slider = self._regs.speed_slider if self._regs.speed_slider is not None else 1.0
-        motion.speed_scale = slider * self._pause_scale  # pause/resume ramp (dashboard pause)
-        try:
-            q, qd, qdd = motion.step(TICK_S)
-        except MotionError as exc:
-            self._motion = None
-            self._target_qd = np.zeros(6)
-            self._target_qdd = np.zeros(6)
-            self._protective_stop(str(exc))
-            self.plant.set_joint_target(self._target_q, self._target_qd, self._target_qdd)
-            return
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            self._motion = None
-            self._protective_stop("Motion planner produced a non-finite joint setpoint")
-            return
-        self._target_q = np.asarray(q, dtype=float)
-        self._target_qd = np.asarray(qd, dtype=float)
-        self._target_qdd = np.asarray(qdd, dtype=float)
-        if motion.done:
-            self._motion = None
-            self._target_qd = np.zeros(6)
-            self._target_qdd = np.zeros(6)
-        if not self._force.sets_target:  # else the force controller's setpoint replaces it
-            self.plant.set_joint_target(self._target_q, self._target_qd, self._target_qdd)
+        # The speed slider scales time, not the path: the motion reports its own scaled speeds;
+        # a paused program's motion ramps down (and up again) with the pause scale.
+        slider = self.registers.speed_slider if self.registers.speed_slider is not None else 1.0
+        stop = self.arm.step(
+            self.plant, self.modes.powered, slider * self.slot.pause_scale, self.force.sets_target
+        )
+        if stop is not None:
+            self.enter_protective_stop(stop)
 
     # ------------------------------------------------------------------ internals: messages
-    def _publish(self, kind: MessageKind, text: str, **extra: Any) -> None:
-        self._msg_seq += 1
-        self._messages.append(
-            RobotMessage(seq=self._msg_seq, timestamp=self.time_s, kind=kind, text=text, **extra)
-        )
+    def publish(self, kind: MessageKind, text: str, **extra: Any) -> None:
+        """Publish a robot message now (tick thread; :meth:`drain_messages` hands it out)."""
+        self.log.publish(self.time_s, kind, text, **extra)
 
     # ------------------------------------------------------------------ snapshot
     def _build_snapshot(self) -> RobotState:
-        snap = build_snapshot(self, self._derivation)
-        self._jumped = False
+        prev = getattr(self, "_snapshot", None)  # None while booting
+        snap = build_snapshot(self, self.api, self.force, self._derivation, prev)
+        self.arm.jumped = False
         return snap

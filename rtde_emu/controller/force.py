@@ -56,16 +56,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from rtde_emu.controller.parts import RobotCore
 from rtde_emu.geometry import rotvec_of, rotvec_to_rows
 from rtde_emu.physics import kinematics as kin
 from rtde_emu.state import TICK_S
-
-if TYPE_CHECKING:
-    from rtde_emu.controller.controller import Controller
 
 __all__ = ["FORCE_LIMIT_N", "ForceControl"]
 
@@ -144,7 +141,7 @@ class _Mode:
 class ForceControl:
     """The controller's force/freedrive/torque modes and its flange sensor (module docstring)."""
 
-    def __init__(self, c: Controller) -> None:
+    def __init__(self, c: RobotCore) -> None:
         self._c = c
         plant = c.plant
         self._has_tool = hasattr(plant, "tool_gravity")
@@ -165,6 +162,21 @@ class ForceControl:
             plant.tool_body_names() if hasattr(plant, "tool_body_names") else frozenset()
         )
 
+    def reset(self) -> None:
+        """As at boot (``emu reset``): position control, default damping and gain scaling, the
+        sensor not zeroed, no push."""
+        self.mode = None
+        self.damping = 0.005
+        self.gain_scaling = 1.0
+        self.zero = np.zeros(6)
+        self._zeroed = False
+        self._torque = None
+        self.torque_active = False
+        self._q_set = None
+        self._q_motion = None
+        if self._push_until is not None or getattr(self._c.plant, "push", None) is not None:
+            self.push(None, None)
+
     @property
     def active(self) -> bool:
         return self.mode is not None or self.torque_active
@@ -174,7 +186,7 @@ class ForceControl:
         """Force mode or freedrive will set this tick's joint setpoint (:meth:`before_step`):
         a setpoint the motion step sent the plant before it would be replaced unused."""
         c = self._c
-        return self.mode is not None and c._modes.can_move and c._interp is not None
+        return self.mode is not None and c.modes.can_move and c.slot.interp is not None
 
     # ------------------------------------------------------------------ boot
     def boot_payload(self) -> tuple[float, tuple[float, float, float]] | None:
@@ -196,7 +208,7 @@ class ForceControl:
         plant = c.plant
         joints = plant.joint_state()
         memo = self._sensor_memo
-        inputs = (c._tcp, c._payload, c._payload_cog)
+        inputs = (c.arm.tcp, c.arm.payload, c.arm.payload_cog)
         if memo is not None and memo[0] is joints and memo[1] == inputs:
             return memo[2]
         w = np.array(plant.tcp_wrench(), dtype=float)
@@ -206,11 +218,11 @@ class ForceControl:
             (r0, r1, r2), o = fl[:3, :3].tolist(), fl[:3, 3].tolist()
             gx, gy, gz = g.tolist()
             sx, sy, sz = p_site.tolist()
-            m_decl = float(c._payload)
+            m_decl = float(c.arm.payload)
             frx, fry, frz = mass * gx, mass * gy, mass * gz  # the real tool's weight
             fdx, fdy, fdz = m_decl * gx, m_decl * gy, m_decl * gz  # the declared payload's
-            cx, cy, cz = (float(v) for v in c._payload_cog)
-            tx, ty, tz = (float(v) for v in c._tcp[:3])
+            cx, cy, cz = (float(v) for v in c.arm.payload_cog)
+            tx, ty, tz = (float(v) for v in c.arm.tcp[:3])
             # lever arms from the tool's site: the real centre of mass, the declared one
             ax, ay, az = (float(v) for v in com)
             ax, ay, az = ax - sx, ay - sy, az - sz
@@ -257,7 +269,7 @@ class ForceControl:
         if push is not None:
             contacts -= plant._to_base(push)  # type: ignore[attr-defined]
         _m, _com, _g, p_site, fl = plant.tool_gravity()  # type: ignore[attr-defined]
-        p_user = fl[:3, :3] @ np.asarray(c._tcp[:3], dtype=float) + fl[:3, 3]
+        p_user = fl[:3, :3] @ np.asarray(c.arm.tcp[:3], dtype=float) + fl[:3, 3]
         contacts[3:] += np.cross(p_site - p_user, contacts[:3])
         return base + jac.T @ (self.raw_wrench() - contacts)
 
@@ -345,7 +357,7 @@ class ForceControl:
         if self.mode is None and self._torque is None and not self.torque_active:
             return
         c = self._c
-        if not c._modes.can_move or c._interp is None:
+        if not c.modes.can_move or c.slot.interp is None:
             self._end()
             self._torque = None
             self.torque_active = False
@@ -354,7 +366,7 @@ class ForceControl:
             tau, friction = self._torque
             self._torque = None
             self.torque_active = True
-            c._motion = None
+            c.arm.motion = None
             c.plant.set_joint_torque(tau, friction_comp=friction)  # type: ignore[attr-defined]
             return
         if self.torque_active:
@@ -370,9 +382,9 @@ class ForceControl:
             self.push(None, None)
         if self.torque_active:
             q, qd, _tau = c.plant.joint_state()
-            c._target_q = np.array(q)
-            c._target_qd = _ZERO6
-            c._target_qdd = _ZERO6
+            c.arm.target_q = np.array(q)
+            c.arm.target_qd = _ZERO6
+            c.arm.target_qdd = _ZERO6
             model = c.model
             for i in range(6):
                 if abs(qd[i]) > model.qd_max[i]:
@@ -384,7 +396,7 @@ class ForceControl:
                     i == 5 and model.wrist3_unlimited  # the UR3e's wrist 3 turns without end
                 ):
                     return f"Protective stop: joint {i} position limit in torque control"
-        if not c._modes.can_move:
+        if not c.modes.can_move:
             return None
         w = self.wrench()
         f = math.sqrt(float(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]))
@@ -405,8 +417,8 @@ class ForceControl:
         self._q_set = None
         self._q_motion = None
         c = self._c
-        c._target_qd = _ZERO6
-        c._target_qdd = _ZERO6
+        c.arm.target_qd = _ZERO6
+        c.arm.target_qdd = _ZERO6
 
     def _flange(self) -> tuple[np.ndarray, np.ndarray]:
         c = self._c
@@ -419,7 +431,7 @@ class ForceControl:
     def _flange_at_tcp(self) -> tuple[np.ndarray, np.ndarray]:
         """Actual TCP pose and the TCP point's Jacobian (base frame)."""
         t_fl, jac = self._flange()
-        tcp = self._c._tcp
+        tcp = self._c.arm.tcp
         if not any(tcp):
             return t_fl, jac
         memo = self._tcp_memo
@@ -436,10 +448,10 @@ class ForceControl:
         c = self._c
         key = q.tobytes()
         memo = self._fk_memo
-        if memo is not None and memo[0] == key and memo[1] == c._tcp:
+        if memo is not None and memo[0] == key and memo[1] == c.arm.tcp:
             return memo[2]
-        t = kin.fk_flange(c.model, q) @ kin.pose_to_matrix(c._tcp)
-        self._fk_memo = (key, c._tcp, t)
+        t = kin.fk_flange(c.model, q) @ kin.pose_to_matrix(c.arm.tcp)
+        self._fk_memo = (key, c.arm.tcp, t)
         return t
 
     def _task_rotation(self, m: _Mode, t_act: np.ndarray) -> np.ndarray:
@@ -472,7 +484,7 @@ class ForceControl:
         # intermediate; numpy only for the 6x6 least-squares step.
         c = self._c
         plant = c.plant
-        q_target = c._target_q
+        q_target = c.arm.target_q
         if self._q_set is None or q_target is not self._q_set:
             self._q_motion = np.array(q_target)  # the program's motion moved (or we start)
         assert self._q_motion is not None
@@ -574,7 +586,7 @@ class ForceControl:
                         f"Protective stop: force mode deviation on the non-compliant axis {axis} "
                         f"({d:.4f} > {lim[i]:.4f})"
                     )
-                    c.submit(lambda r=reason: c._protective_stop(r))
+                    c.later(lambda r=reason: c.enter_protective_stop(r))
                     break
         e = np.array((-d_pos[0], -d_pos[1], -d_pos[2], *rot_err))
         q_act = plant.joint_positions()
@@ -587,8 +599,8 @@ class ForceControl:
         qd = (q_set - prev) / dt
         plant.set_joint_target(q_set, qd, _ZERO6)
         self._q_set = q_set
-        c._target_q = q_set
-        c._target_qd = qd
+        c.arm.target_q = q_set
+        c.arm.target_qd = qd
 
 
 def _mat3(a: Sequence[Sequence[float]], b: Sequence[Sequence[float]]) -> list[list[float]]:

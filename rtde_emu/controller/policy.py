@@ -69,6 +69,16 @@ class ControlPolicy:
     def __init__(self, *, remote_control: bool = True, enabled: bool = True) -> None:
         self.remote_control = remote_control
         self.enabled = enabled  # Settings > System > Remote Control
+        # the dashboard's operational mode: "MANUAL" or "AUTOMATIC" once set, "NONE" when the
+        # password-protected setting decides (UR: "clear operational mode")
+        self.operational_mode = "NONE"
+
+    def set_operational_mode(self, mode: str) -> bool:
+        """``set operational mode manual|automatic``; False for any other mode."""
+        if mode.lower() not in ("manual", "automatic"):
+            return False
+        self.operational_mode = mode.upper()
+        return True
 
     @property
     def in_remote_control(self) -> bool:

@@ -55,6 +55,18 @@ class Registers:
     def read_output_bit(self, n: int) -> bool:
         return bool(self.output_bits >> self._check(n, N_BITS) & 1)
 
+    def read_input_int(self, n: int) -> int:
+        return self.input_int[self._check(n, N_REGISTERS)]
+
+    def read_input_double(self, n: int) -> float:
+        return self.input_double[self._check(n, N_REGISTERS)]
+
+    def read_output_int(self, n: int) -> int:
+        return self.output_int[self._check(n, N_REGISTERS)]
+
+    def read_output_double(self, n: int) -> float:
+        return self.output_double[self._check(n, N_REGISTERS)]
+
     def write_output_bit(self, n: int, value: bool) -> None:
         bit = 1 << self._check(n, N_BITS)
         self.output_bits = self.output_bits | bit if value else self.output_bits & ~bit

@@ -1,14 +1,14 @@
 """The controller as URScript sees it, part 2: settings, physical readings, flags, ports,
-RTDE values, Modbus signals and XML-RPC (mixed into ``ScriptApi``).
+client sockets, RTDE values, Modbus signals and XML-RPC (a part of ``ScriptApi``).
 
 Theory of operation
 -------------------
-* **Settings** the manual only names (:meth:`DevicesMixin.configure`) are stored here and
+* **Settings** the manual only names (:meth:`Devices.configure`) are stored here and
   applied where the controller shows them: tool output modes and the tool/standard analog
   domains reach RTDE (``tool_output_mode``, ``tool_digital_output{0,1}_mode``,
   ``analog_io_types``, ``tool_analog_input_types``) and the primary TOOL_MODE_INFO; the
   gravity and base acceleration reach RTDE ``target_gravity`` / ``target_base_acceleration``
-  (:meth:`DevicesMixin.snapshot_fields`, read by the controller's snapshot). Run-state
+  (:meth:`Devices.snapshot_fields`, read by the controller's snapshot). Run-state
   outputs are applied when a program starts and stops. The others (base light, holding
   torque, jerk gain, motion version, ...) are stored and read back. An input set to the
   "freedrive" action puts the arm in freedrive mode while it is high (the freedrive mode
@@ -31,18 +31,18 @@ from __future__ import annotations
 
 import math
 import time
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from rtde_emu.controller.force import ForceControl
 from rtde_emu.controller.modbus_client import ModbusClient, Signal
+from rtde_emu.controller.parts import RobotCore
 from rtde_emu.controller.script_sockets import ScriptSockets, resolve_loopback
+from rtde_emu.controller.tracking import Tracking
 from rtde_emu.controller.xmlrpc_client import RpcClients, RpcError
 from rtde_emu.physics import kinematics as kin
 from rtde_emu.protocol.rtde_fields import OUTPUT_FIELDS
 from rtde_emu.script import RobotApiError
 from rtde_emu.state import MessageKind
-
-if TYPE_CHECKING:
-    from rtde_emu.controller.controller import Controller
 
 CONTROLLER_TEMPERATURE_C = 35.0
 N_PORTS = 256
@@ -63,24 +63,46 @@ _STORED = {
 }
 
 
-class DevicesMixin:
-    """Settings, readings, IO extras and the networked devices of ``ScriptApi``."""
+class Devices:
+    """Settings, readings, IO extras, client sockets and the networked devices."""
 
-    _c: Controller
-    sockets: ScriptSockets
-    gravity: tuple[float, float, float]
-    force_damping: float
-    force_gain_scaling: float
-    freedrive: tuple[int, ...] | None
+    SCRIPT_API = (
+        "configure", "get_setting", "get_actual_joint_accelerations", "get_joint_temperatures",
+        "get_controller_temperature", "get_tool_temperature", "get_tool_current",
+        "get_tool_accelerometer", "get_gravity", "set_base_acceleration",
+        "get_base_acceleration", "powerdown", "get_time", "socket_open", "socket_status",
+        "socket_close", "socket_send", "socket_peek", "socket_consume", "set_digital_out",
+        "get_digital_out", "get_digital_in", "set_analog_out", "get_analog_in",
+        "get_analog_out", "get_tool_analog_in", "set_flag", "get_flag", "read_port",
+        "write_port", "get_rtde_value", "modbus_add_signal", "modbus_add_rw_signal",
+        "modbus_delete_signal", "modbus_get_signal_status", "modbus_set_output",
+        "modbus_configure", "modbus_get_error", "modbus_time_since_invalid",
+        "modbus_send_custom_command", "modbus_reset_connection", "modbus_connected",
+        "rpc_open", "rpc_close", "rpc_call", "rpc_result",
+    )  # fmt: skip
+    """The methods of ``rtde_emu.script.RobotApi`` this part answers."""
 
-    def _init_devices(self) -> None:
-        """The networked devices (their worker threads start on first use); the settings
-        follow in :meth:`_reset_devices`."""
-        self.modbus = ModbusClient(lambda: self._c.modbus_port)
+    def __init__(self, core: RobotCore, force: ForceControl, tracking: Tracking) -> None:
+        self._c = core
+        self._force = force  # force mode's damping and gain scaling are settings too
+        self._tracking = tracking  # the encoders' counts reach RTDE with these fields
+        self.sockets = ScriptSockets()
+        # the networked devices (their worker threads start on first use)
+        self.modbus = ModbusClient(lambda: core.modbus_port)
         self.rpc = RpcClients()
+        self._boot_settings()
 
-    def _reset_devices(self) -> None:
-        """Settings, flags and ports as at boot (also ``emu reset``)."""
+    def reset(self) -> None:
+        """Back to boot (``emu reset``): the program's sockets, signals and handles go (the
+        objects that own worker threads stay), settings, flags and ports as at boot."""
+        self.sockets.close_all()
+        self.modbus.clear()
+        self.rpc.close_all()
+        self._boot_settings()
+
+    def _boot_settings(self) -> None:
+        self.gravity = (0.0, 0.0, 9.82)  # set_gravity; the installation's mounting at boot
+        self.freedrive: tuple[int, ...] | None = None  # freedrive_mode's axes, or an input's
         self.settings: dict[str, Any] = dict(_STORED)
         self.tool_output_mode = 0
         self.tool_digital_output_modes = [1, 1]
@@ -95,7 +117,7 @@ class DevicesMixin:
         self._input_freedrive = False  # freedrive was entered by an input action
 
     # ---- per tick (ScriptApi.on_tick)
-    def _devices_tick(self, running: bool) -> None:
+    def tick(self, running: bool) -> None:
         if running != self._was_running:
             self._was_running = running
             self._apply_runstate(running)
@@ -106,10 +128,15 @@ class DevicesMixin:
             self._modbus_watchdog()
         if self.input_actions or self._input_freedrive:
             self._input_action_tick()
+        if len(self.sockets):
+            if running:
+                self.sockets.poll()
+            else:
+                self.sockets.close_all()  # the program's sockets close when it stops
 
     def _input_action_tick(self) -> None:
         """Inputs set to the "freedrive" action hold the arm in freedrive while high."""
-        regs = self._c._regs
+        regs = self._c.registers
         high = False
         for (bank, port), action in self.input_actions.items():
             if action != "freedrive":
@@ -121,7 +148,7 @@ class DevicesMixin:
         for sig in self.modbus.signals():
             if sig.input_action == "freedrive" and sig.kind == "digital_input":
                 high = high or sig.status() is True
-        if high and self.freedrive is None:  # type: ignore[has-type]
+        if high and self.freedrive is None:
             self.freedrive = (1, 1, 1, 1, 1, 1)
             self._input_freedrive = True
         elif not high and self._input_freedrive:
@@ -130,7 +157,7 @@ class DevicesMixin:
 
     def _apply_runstate(self, running: bool) -> None:
         """Choices: 1 low when stopped, 2 high when stopped, 3 high running / low stopped."""
-        regs = self._c._regs
+        regs = self._c.registers
         for (bank, n), choice in self.runstate_outputs.items():
             if choice == 0 or (running and choice in (1, 2)):
                 continue
@@ -151,13 +178,13 @@ class DevicesMixin:
         for s in self.modbus.signals():
             if s.watchdog > 0 and now - s.last_valid > s.watchdog:
                 c = self._c
-                c._publish(
+                c.publish(
                     MessageKind.RUNTIME_EXCEPTION,
                     f"Modbus signal {s.name}: no valid answer from {s.host} for "
                     f"{now - s.last_valid:.1f} s (watchdog {s.watchdog:g} s)",
                     level=3,
                 )
-                c._stop_program("modbus watchdog")
+                c.end_program("modbus watchdog")
                 return
 
     def snapshot_fields(self) -> dict[str, object]:
@@ -170,13 +197,13 @@ class DevicesMixin:
             "tool_analog_input_types": self.tool_analog_input_types,
             "target_gravity": (-g[0], -g[1], -g[2]),
             "target_base_acceleration": (*self.base_acceleration, 0.0, 0.0, 0.0),
-            "encoder0_raw": self.encoders[0].count,  # type: ignore[attr-defined]
-            "encoder1_raw": self.encoders[1].count,  # type: ignore[attr-defined]
+            "encoder0_raw": self._tracking.encoders[0].count,
+            "encoder1_raw": self._tracking.encoders[1].count,
         }
 
     # ---- settings
     def configure(self, name: str, value: object) -> None:
-        regs = self._c._regs
+        regs = self._c.registers
         if name == "tool_output_mode":
             self.tool_output_mode = int(value)  # type: ignore[call-overload]
         elif name == "tool_digital_output_mode":
@@ -209,32 +236,32 @@ class DevicesMixin:
 
     def get_setting(self, name: str) -> object:
         if name == "force_mode_damping":
-            return float(self.force_damping)
+            return float(self._force.damping)
         if name == "force_mode_gain_scaling":
-            return float(self.force_gain_scaling)
+            return float(self._force.gain_scaling)
         if name not in self.settings:
             raise RobotApiError(f"unknown controller setting {name}")
         return self.settings[name]
 
     # ---- physical readings
     def get_actual_joint_accelerations(self) -> list[float]:
-        return [float(x) for x in self._c._target_qdd]
+        return [float(x) for x in self._c.arm.target_qdd]
 
     def get_joint_temperatures(self) -> list[float]:
-        return list(self._c._snapshot.joint_temperatures)
+        return list(self._c.snapshot().joint_temperatures)
 
     def get_controller_temperature(self) -> float:
         return CONTROLLER_TEMPERATURE_C
 
     def get_tool_temperature(self) -> float:
-        return float(self._c._snapshot.tool_temperature)
+        return float(self._c.snapshot().tool_temperature)
 
     def get_tool_current(self) -> float:
-        return float(self._c._snapshot.tool_output_current)
+        return float(self._c.snapshot().tool_output_current)
 
     def get_tool_accelerometer(self) -> list[float]:
         c = self._c
-        pose = kin.fk_tcp(c.model, c._snapshot.actual_q)
+        pose = kin.fk_tcp(c.model, c.snapshot().actual_q)
         rot = kin.pose_to_matrix(list(pose))[:3, :3]
         g = rot.T @ list(self.gravity)
         return [float(g[0]), float(g[1]), float(g[2])]
@@ -278,31 +305,31 @@ class DevicesMixin:
 
     # ---- IO
     def set_digital_out(self, bank: str, n: int, value: bool) -> None:
-        regs = self._c._regs
+        regs = self._c.registers
         bit = 1 << (_BANK_SHIFT[bank] + n)
         regs.digital_out = regs.digital_out | bit if value else regs.digital_out & ~bit
 
     def get_digital_out(self, bank: str, n: int) -> bool:
-        return bool(self._c._regs.digital_out >> (_BANK_SHIFT[bank] + n) & 1)
+        return bool(self._c.registers.digital_out >> (_BANK_SHIFT[bank] + n) & 1)
 
     def get_digital_in(self, bank: str, n: int) -> bool:
-        return bool(self._c._regs.digital_in >> (_BANK_SHIFT[bank] + n) & 1)
+        return bool(self._c.registers.digital_in >> (_BANK_SHIFT[bank] + n) & 1)
 
     def set_analog_out(self, n: int, ratio: float) -> None:
-        regs = self._c._regs
+        regs = self._c.registers
         voltage = bool(regs.analog_io_types >> (2 + n) & 1)
         regs.analog_out[n] = ratio * 10.0 if voltage else 0.004 + ratio * 0.016
 
     def get_analog_in(self, n: int) -> float:
-        s = self._c._snapshot
+        s = self._c.snapshot()
         return float(s.standard_analog_input0 if n == 0 else s.standard_analog_input1)
 
     # ---- IO extras
     def get_analog_out(self, n: int) -> float:
-        return float(self._c._regs.analog_out[n])
+        return float(self._c.registers.analog_out[n])
 
     def get_tool_analog_in(self, n: int) -> float:
-        s = self._c._snapshot
+        s = self._c.snapshot()
         return float(s.tool_analog_input0 if n == 0 else s.tool_analog_input1)
 
     def set_flag(self, n: int, value: bool) -> None:
@@ -320,7 +347,7 @@ class DevicesMixin:
         i = self._port(address)
         if kind == "bit":
             return self.port_bits[i]
-        regs = self._c._regs
+        regs = self._c.registers
         if i == 0:
             value = regs.digital_in & 0xFFFF
         elif i == 1:
@@ -342,7 +369,7 @@ class DevicesMixin:
         f = OUTPUT_FIELDS.get(key)
         if f is None or f.getter is None:
             raise RobotApiError(f"get_rtde_value: {key} is not an RTDE output field")
-        value = f.getter(self._c._snapshot)
+        value = f.getter(self._c.snapshot())
         if f.rtde_type == "BOOL":
             return bool(value)
         if isinstance(value, tuple | list):

@@ -21,8 +21,10 @@ computes a value twice).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
+from rtde_emu.controller.force import ForceControl
+from rtde_emu.controller.parts import RobotCore
+from rtde_emu.controller.script_api import ScriptApi
 from rtde_emu.physics import kinematics as kin
 from rtde_emu.physics.robots import RobotModel
 from rtde_emu.state import (
@@ -32,9 +34,6 @@ from rtde_emu.state import (
     RobotState,
     RobotStatusBit,
 )
-
-if TYPE_CHECKING:
-    from rtde_emu.controller.controller import Controller
 
 Vec6 = tuple[float, float, float, float, float, float]
 ZERO3 = (0.0, 0.0, 0.0)
@@ -182,15 +181,23 @@ _JOINTS_IDLE = (int(JointMode.IDLE),) * 6
 _JOINTS_POWER_OFF = (int(JointMode.POWER_OFF),) * 6
 
 
-def build_snapshot(c: Controller, derivation: SnapshotDerivation) -> RobotState:
-    """The snapshot of controller ``c`` after its current tick (costly fields left lazy)."""
+def build_snapshot(
+    c: RobotCore,
+    api: ScriptApi,
+    force: ForceControl,
+    derivation: SnapshotDerivation,
+    prev: RobotState | None,
+) -> RobotState:
+    """The snapshot of controller ``c`` after its current tick (costly fields left lazy);
+    ``prev`` is the one before (None at boot)."""
     plant = c.plant
+    arm = c.arm
     q, qd, torques = plant.joint_state()
-    wrench = c._force.wrench()  # the flange sensor (controller/force.py)
+    wrench = force.wrench()  # the flange sensor (controller/force.py)
     wx, wy, wz = float(wrench[0]), float(wrench[1]), float(wrench[2])
-    # after a reset (c._jumped) the previous tick is no neighbour: no elbow speed across it
-    jumped = getattr(c, "_jumped", False)
-    prev: RobotState | None = None if jumped else getattr(c, "_snapshot", None)
+    # after a reset (arm.jumped) the previous tick is no neighbour: no elbow speed across it
+    if arm.jumped:
+        prev = None
     qpos_bytes = getattr(plant, "qpos_bytes", None)
     raw = Raw(
         torques,
@@ -199,10 +206,12 @@ def build_snapshot(c: Controller, derivation: SnapshotDerivation) -> RobotState:
         None if prev is None else prev.tcp_offset,
         None if qpos_bytes is None else qpos_bytes(),
     )
-    modes = c._modes
+    modes = c.modes
     powered = modes.powered
     status = _POWER_ON if powered else 0
-    if c._interp is not None:
+    slot = c.slot
+    interp = slot.interp
+    if interp is not None:
         status |= _PROGRAM_RUNNING
     if modes.robot_mode is RobotMode.RUNNING:
         joint_modes = _JOINTS_RUNNING
@@ -210,33 +219,33 @@ def build_snapshot(c: Controller, derivation: SnapshotDerivation) -> RobotState:
         joint_modes = _JOINTS_IDLE
     else:
         joint_modes = _JOINTS_POWER_OFF
-    regs = c._regs
+    regs = c.registers
     slider = regs.speed_slider if regs.speed_slider is not None else 1.0
-    line = c._interp.current_line if c._interp is not None else 0
-    step = c._step
+    line = interp.current_line if interp is not None else 0
+    step = c.step_count
     return RobotState(
         step=step,
         timestamp=step / 500.0,
-        target_q=tuple(c._target_q.tolist()),
-        target_qd=tuple(c._target_qd.tolist()),
-        target_qdd=tuple(c._target_qdd.tolist()),
+        target_q=tuple(arm.target_q.tolist()),
+        target_qd=tuple(arm.target_qd.tolist()),
+        target_qdd=tuple(arm.target_qdd.tolist()),
         actual_q=q,
         actual_qd=qd,
         actual_current_window=_CURRENT_WINDOW,
         joint_mode=joint_modes,
         actual_TCP_force=(wx, wy, wz, float(wrench[3]), float(wrench[4]), float(wrench[5])),
         tcp_force_scalar=math.sqrt(wx * wx + wy * wy + wz * wz),
-        tcp_offset=c._tcp,
+        tcp_offset=arm.tcp,
         robot_mode=modes.robot_mode,
         safety_mode=modes.safety_mode,
         safety_status=modes.safety_mode,
-        runtime_state=c._runtime,
+        runtime_state=slot.runtime,
         robot_status_bits=status,
         safety_status_bits=modes.safety_status_bits,
         remote_control=c.remote_control,
         speed_scaling=1.0 if modes.can_move else 0.0,
         target_speed_fraction=slider,
-        program_name=c._program_name,
+        program_name=slot.name,
         script_control_line=line,
         actual_robot_voltage=48.0 if powered else 0.0,
         actual_joint_voltage=_POWERED_JOINT_VOLTAGE if powered else _UNPOWERED_JOINT_VOLTAGE,
@@ -251,15 +260,15 @@ def build_snapshot(c: Controller, derivation: SnapshotDerivation) -> RobotState:
         output_bit_registers=regs.output_bits,
         output_int_registers=tuple(regs.output_int),
         output_double_registers=tuple(regs.output_double),
-        payload=c._payload,
-        payload_cog=c._payload_cog,
-        payload_inertia=c._api.payload_inertia,  # type: ignore[arg-type]
+        payload=arm.payload,
+        payload_cog=arm.payload_cog,
+        payload_inertia=api.payload_inertia,  # type: ignore[arg-type]
         tool_output_voltage=c.tool_voltage,
-        gripper=c._gripper.snapshot(),
+        gripper=c.gripper.snapshot(),
         target_base_wrench=target_base_wrench(
-            c._api.force_mode_params if c._interp is not None else None
+            api.force_mode_params if interp is not None else None
         ),
-        **c._api.snapshot_fields(),  # type: ignore[arg-type]
+        **api.devices.snapshot_fields(),  # type: ignore[arg-type]
         _derive=derivation,
         _raw=raw,
     )

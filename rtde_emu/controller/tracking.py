@@ -1,5 +1,5 @@
 """The controller as URScript sees it, part 3: encoders, conveyor tracking, path offsets,
-the world model and frame tracking (mixed into ``ScriptApi``).
+the world model and frame tracking (a part of ``ScriptApi``).
 
 Theory of operation
 -------------------
@@ -10,7 +10,7 @@ Theory of operation
 * **Tracking offsets.** Conveyor tracking, path offsets and frame tracking all move the TCP
   away from the programmed path by a base-frame transform ``O``: the motion planners keep
   planning the programmed path (``target_q`` and ``get_target_tcp_pose_along_path`` report
-  it, as the manual's "along path" functions do), and :meth:`TrackingMixin.apply_offsets`,
+  it, as the manual's "along path" functions do), and :meth:`Tracking.apply_offsets`,
   called by the controller right after the motion step, sends the arm
   ``IK(O * FK(q_programmed))``. Linear conveyors shift along their direction by
   ``ticks / ticks_per_meter``; circular ones rotate about the centre pose's z axis by
@@ -31,17 +31,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from rtde_emu.controller.parts import RobotCore
 from rtde_emu.physics import kinematics as kin
 from rtde_emu.script import RobotApiError, spatial
 from rtde_emu.script.worldmodel import IDENTITY, Robot, WorldModel
 from rtde_emu.state import TICK_S
-
-if TYPE_CHECKING:
-    from rtde_emu.controller.controller import Controller
 
 ENCODER_RANGES = {0: 1 << 32, 1: 1 << 8, 2: 1 << 16, 3: 1 << 24, 4: 1 << 32}
 Pose6 = tuple[float, float, float, float, float, float]
@@ -103,12 +100,24 @@ class FrameTracking:
     start: Pose6
 
 
-class TrackingMixin:
+class Tracking:
     """Encoders, conveyor tracking, path offsets, world model of ``ScriptApi``."""
 
-    _c: Controller
+    SCRIPT_API = (
+        "get_target_tcp_pose_along_path", "get_target_tcp_speed_along_path",
+        "path_offset_enable", "path_offset_disable", "path_offset_set", "path_offset_get",
+        "path_offset_configure", "encoder_configure", "encoder_set_tick_count",
+        "encoder_get_tick_count", "encoder_range", "track_conveyor", "stop_conveyor_tracking",
+        "world_model", "world_robot", "frame_tracking",
+    )  # fmt: skip
+    """The methods of ``rtde_emu.script.RobotApi`` this part answers."""
 
-    def _init_tracking(self) -> None:
+    def __init__(self, core: RobotCore) -> None:
+        self._c = core
+        self.reset()
+
+    def reset(self) -> None:
+        """As at boot (also ``emu reset``): no tracking, encoders off, an empty world model."""
         self.encoders = [Encoder(), Encoder()]
         self.conveyor: Conveyor | None = None
         self.path_offset = PathOffset()
@@ -119,8 +128,8 @@ class TrackingMixin:
         self._memo: tuple[object, list[float], tuple[float, ...]] | None = None
 
     # ---- per tick
-    def _tracking_tick(self, running: bool) -> None:
-        regs = self._c._regs
+    def tick(self, running: bool) -> None:
+        regs = self._c.registers
         for enc in self.encoders:
             if enc.kind == "pulse":
                 a, b = (bool(regs.digital_in >> pin & 1) for pin in enc.pins)
@@ -145,24 +154,25 @@ class TrackingMixin:
             self._memo = None
             return
         c = self._c
-        if not c._modes.can_move and self._q_sent is not None:
+        if not c.modes.can_move and self._q_sent is not None:
             c.plant.set_joint_target(self._q_sent, np.zeros(6), np.zeros(6))  # hold
             return
-        q_prog = c._target_q
-        key = (q_prog.tobytes(), c._tcp)
+        arm = c.arm
+        q_prog = arm.target_q
+        key = (q_prog.tobytes(), arm.tcp)
         if self._memo is not None and self._memo[0] == key:
             tcp = self._memo[1]  # the programmed arm has not moved: no FK
         else:
-            tcp = list(kin.fk_tcp(c.model, q_prog, c._tcp))
+            tcp = list(kin.fk_tcp(c.model, q_prog, arm.tcp))
         moved = self._offset_pose(tcp)
         if self._memo is not None and self._memo[0] == key and self._memo[2] == moved:
             q = self._q_sent  # nor has the offset: no IK (an arm at rest, a fixed offset)
         else:
             near = q_prog if self._q_sent is None else self._q_sent
-            q = kin.ik_nearest(c.model, moved, near, tcp=c._tcp)
+            q = kin.ik_nearest(c.model, moved, near, tcp=arm.tcp)
         self._memo = None if q is None else (key, tcp, moved)
         if q is None:
-            c.submit(lambda: c._protective_stop("Tracking offset leads out of reach"))
+            c.later(lambda: c.enter_protective_stop("Tracking offset leads out of reach"))
             self._clear_tracking()
             return
         qd = (q - (self._q_sent if self._q_sent is not None else q)) / TICK_S
@@ -213,13 +223,11 @@ class TrackingMixin:
     def _settle_tracking(self, decel: float = 20.0) -> None:
         """The offset becomes part of the programmed position; the arm decelerates from the
         speed the tracking gave it with ``decel`` rad/s^2 (the functions' ``a``)."""
-        c = self._c
+        arm = self._c.arm
         if self._q_sent is not None:
-            c._motion = None
-            c._target_q = np.array(self._q_sent)
-            c._target_qd = np.array(self._qd_sent)
-            c._target_qdd = np.zeros(6)
-            c._begin_stop(decel)
+            arm.halt_at(self._q_sent)
+            arm.target_qd = np.array(self._qd_sent)  # moving as the tracking moved it
+            arm.begin_stop(decel)
         self._q_sent = None
 
     def _clear_tracking(self) -> None:
@@ -230,10 +238,10 @@ class TrackingMixin:
 
     # ---- path along / offsets
     def get_target_tcp_pose_along_path(self) -> list[float]:
-        return list(self._c._snapshot.target_TCP_pose)
+        return list(self._c.snapshot().target_TCP_pose)
 
     def get_target_tcp_speed_along_path(self) -> list[float]:
-        return list(self._c._snapshot.target_TCP_speed)
+        return list(self._c.snapshot().target_TCP_speed)
 
     def path_offset_enable(self) -> None:
         po = self.path_offset
@@ -283,7 +291,7 @@ class TrackingMixin:
         enc.mode = mode
         enc.pins = tuple(pins)
         enc.count = 0
-        regs = self._c._regs
+        regs = self._c.registers
         enc.last = tuple(bool(regs.digital_in >> p & 1) for p in pins) if pins else (False, False)  # type: ignore[assignment]
 
     def encoder_set_tick_count(self, index: int, count: int) -> None:
@@ -321,8 +329,8 @@ class TrackingMixin:
 
     def world_robot(self) -> Robot:
         c = self._c
-        flange = kin.fk_tcp(c.model, c._snapshot.actual_q)
-        return Robot(tuple(flange), tuple(c._tcp))
+        flange = kin.fk_tcp(c.model, c.snapshot().actual_q)
+        return Robot(tuple(flange), tuple(c.arm.tcp))
 
     def frame_tracking(self, frame: str | None) -> None:
         if frame is None:

@@ -152,7 +152,6 @@ class Hub:
         # one worker: programs compile off the loop thread and start in the order they arrived
         self.script_worker = DaemonWorker("rtde-emu-script")  # never delays the exit
         self.rtde_stall_until = 0  # fault injection: no RTDE packages before this step
-        self.operational_mode = "NONE"  # dashboard get/set/clear operational mode
         # the arms of this robot's cell (app.serve_cell): for /world; None for a lone robot
         self.cell: list[CellMember] | None = None
         self.user_role = "NONE"  # CB3 dashboard setUserRole/getUserRole

@@ -206,14 +206,13 @@ async def _restart_safety(c: DashboardServerConnection, cmd: db.Command) -> byte
 
 async def _set_operational_mode(c: DashboardServerConnection, cmd: db.Command) -> bytes:
     mode = cmd.argument
-    if mode.lower() not in ("manual", "automatic"):
+    if not c.controller.policy.set_operational_mode(mode):
         return db.render(Reply.OPERATIONAL_MODE_SET_FAILED, mode=mode)
-    c.hub.operational_mode = mode.upper()
     return db.render(Reply.OPERATIONAL_MODE_SET, mode=mode)
 
 
 async def _clear_operational_mode(c: DashboardServerConnection, cmd: db.Command) -> bytes:
-    c.hub.operational_mode = "NONE"
+    c.controller.policy.operational_mode = "NONE"
     return db.render(Reply.OPERATIONAL_MODE_CLEARED, mode="NONE")
 
 
@@ -349,10 +348,9 @@ async def _record_stop(c: DashboardServerConnection, cmd: db.Command) -> bytes:
 
 async def _reset(c: DashboardServerConnection, cmd: db.Command) -> bytes:
     """``emu reset``: the robot back to its start state (``Controller.reset``, one command of
-    the next tick), and the dashboard's own state with it: operational mode, a pending RTDE
-    stall. Connections stay open; the reply follows the first snapshot after the reset."""
+    the next tick; the operational mode is the controller's too), and a pending RTDE stall.
+    Connections stay open; the reply follows the first snapshot after the reset."""
     await _wait(c.controller.reset())  # type: ignore[arg-type]
-    c.hub.operational_mode = "NONE"
     c.hub.rtde_stall_until = 0
     log.info("%s dashboard: emu reset: the robot is back in its start state", c.peer)
     await _next_snapshot(c)
@@ -398,7 +396,7 @@ HANDLERS: dict[str, Handler] = {
     "is in remote control": _from_state(
         lambda c: db.format_bool(c.controller.policy.in_remote_control)
     ),
-    "get operational mode": _from_state(lambda c: c.hub.operational_mode),
+    "get operational mode": _from_state(lambda c: c.controller.policy.operational_mode),
     "set operational mode": _set_operational_mode,
     "clear operational mode": _clear_operational_mode,
     "setUserRole": _set_user_role,

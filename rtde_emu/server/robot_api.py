@@ -224,7 +224,7 @@ class RobotApi:
         return _json({"mode": "REMOTE" if remote else "LOCAL"})
 
     async def operational_mode(self, request: web.Request) -> web.Response:
-        mode = self.hub.operational_mode
+        mode = self.controller.policy.operational_mode
         return _json({"mode": mode if mode in ("MANUAL", "AUTOMATIC") else "AUTOMATIC"})
 
     async def load(self, request: web.Request) -> web.Response:

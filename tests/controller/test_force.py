@@ -69,7 +69,7 @@ def test_force_mode_takes_the_type_as_a_whole_float_as_ur_external_control_compu
     c.load_script(PRESS.replace("0,0,0], 2, [0.1", "0,0,0], 4000000 / 2000000, [0.1"))
     c.run_for(2.0)
     s = c.snapshot()
-    assert c._force.mode is not None and not s.is_protective_stopped
+    assert c.force.mode is not None and not s.is_protective_stopped
     assert s.tcp_force_scalar == pytest.approx(10.0, abs=0.5)
     c = _controller()
     c.load_script(PRESS.replace("0,0,0], 2, [0.1", "0,0,0], 2.5, [0.1"))
@@ -88,7 +88,7 @@ def test_end_force_mode_holds_where_the_arm_is_and_the_contact_stays_tolerated()
     c.run_for(4.0)
     s = c.snapshot()
     assert not s.is_protective_stopped and not _safety(c)
-    assert c._force.mode is None
+    assert c.force.mode is None
     assert s.actual_TCP_pose[2] == pytest.approx(0.0, abs=1e-3)
 
 
@@ -113,7 +113,7 @@ def test_freedrive_moves_along_the_free_axes_only() -> None:
     d = np.array(c.snapshot().actual_TCP_pose) - p0
     assert d[0] > 0.03
     assert abs(d[1]) < 1e-4 and abs(d[2]) < 1e-4 and max(abs(d[3:])) < 1e-3
-    assert c._force.mode is not None and c.plant.push is None  # the push ended after 0.5 s
+    assert c.force.mode is not None and c.plant.push is None  # the push ended after 0.5 s
 
 
 def test_teach_mode_follows_a_push_and_ends_with_the_program() -> None:
@@ -125,7 +125,7 @@ def test_teach_mode_follows_a_push_and_ends_with_the_program() -> None:
     c.run_for(1.5)
     d = np.array(c.snapshot().actual_TCP_pose) - p0
     assert d[1] < -0.01
-    assert c._force.mode is None
+    assert c.force.mode is None
 
 
 def test_direct_torque_with_zero_torque_holds_and_a_torque_turns_the_wrist() -> None:
@@ -138,7 +138,7 @@ def test_direct_torque_with_zero_torque_holds_and_a_torque_turns_the_wrist() -> 
     )
     c.run_for(2.0)
     s = c.snapshot()
-    assert c._force.torque_active
+    assert c.force.torque_active
     assert np.max(np.abs(np.array(s.actual_TCP_pose[:3]) - p0[:3])) < 1e-3
     c.load_script(
         "def w():\n  t = 0\n  while t < 100:\n"
@@ -147,7 +147,7 @@ def test_direct_torque_with_zero_torque_holds_and_a_torque_turns_the_wrist() -> 
     c.run_for(0.5)
     s = c.snapshot()
     assert s.actual_q[5] - q0[5] > 0.05
-    assert not c._force.torque_active  # back in position control, holding where it is
+    assert not c.force.torque_active  # back in position control, holding where it is
     q_hold = s.actual_q[5]
     c.run_for(0.3)
     assert c.snapshot().actual_q[5] == pytest.approx(q_hold, abs=2e-3)
@@ -200,5 +200,5 @@ def test_get_joint_torques_shows_a_push() -> None:
     c = _controller()
     c.push([0.0, 0.0, 20.0, 0.0, 0.0, 0.0])
     c.run_for(0.02)
-    tau = np.array(c._api.get_joint_torques())
+    tau = np.array(c.api.get_joint_torques())
     assert np.max(np.abs(tau)) > 2.0

@@ -124,7 +124,7 @@ def test_registers_io_and_script_settings_back_to_boot() -> None:
     } <= differ  # fmt: skip
     reset(c)
     assert_as_booted(c, booted)
-    assert c._api.flags == 0  # flags survive a program, not a reset
+    assert c.api.devices.flags == 0  # flags survive a program, not a reset
 
 
 def test_safety_and_robot_modes_as_at_boot() -> None:
@@ -180,7 +180,7 @@ def test_local_control_and_a_paused_program_as_at_boot() -> None:
     reset(c)
     s = c.snapshot()
     assert not s.remote_control and s.runtime_state is RuntimeState.STOPPED
-    assert not c._paused and c._pause_scale == 1.0
+    assert not c.slot.paused and c.slot.pause_scale == 1.0
 
 
 @pytest.mark.parametrize("activated", [False, True])

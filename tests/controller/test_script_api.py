@@ -161,3 +161,20 @@ def test_rtde_watchdog_pause_pauses_the_program() -> None:
     assert play.result(timeout=0) is True
     assert c.snapshot().runtime_state is RuntimeState.PLAYING
     assert c.snapshot().output_int_registers[0] > count
+
+
+def test_the_script_api_answers_every_robot_api_method_once() -> None:
+    """The script API is assembled from its parts (devices, tracking): every method of the
+    interpreter's ``RobotApi`` must be there, and none answered by two of them."""
+    import inspect
+
+    from rtde_emu.script.api import RobotApi
+
+    api = Controller(KinematicPlant()).api
+    wanted = {n for n, v in vars(RobotApi).items() if inspect.isfunction(v) and n[0] != "_"}
+    missing = sorted(n for n in wanted if not callable(getattr(api, n, None)))
+    assert missing == []
+    own = {n for n, v in vars(type(api)).items() if inspect.isfunction(v)}
+    devices, tracking = set(api.devices.SCRIPT_API), set(api.tracking.SCRIPT_API)
+    assert devices & tracking == set() and (devices | tracking) & own == set()
+    assert (devices | tracking) <= wanted  # a part names only what RobotApi asks for

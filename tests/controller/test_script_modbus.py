@@ -173,4 +173,4 @@ def test_runstate_choices_set_digital_outputs_while_running_and_when_stopped() -
             c.tick()
             time.sleep(0.01)
         assert unit.coils(0, 2) == [False, False]
-        assert len(c._api.modbus) == 0
+        assert len(c.api.devices.modbus) == 0

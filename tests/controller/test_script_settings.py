@@ -208,7 +208,7 @@ def test_stored_settings_read_back_and_option_strings_are_case_insensitive(
     s = c.snapshot()
     assert s.output_double_registers[:3] == pytest.approx((0.2, 1.5, 0.5))
     assert s.output_int_registers[0] == 1
-    api = c._api
+    api = c.api.devices
     assert api.settings["baselight"] == ("solid", 255, 0, 10)
     assert api.settings["high_holding_torque"] is False
     assert api.input_actions == {("standard", 3): "freedrive"}
@@ -229,14 +229,14 @@ def test_set_pos_places_the_arm_and_powerdown_powers_off(c: Controller) -> None:
 
 def test_an_input_with_the_freedrive_action_holds_freedrive_while_high(c: Controller) -> None:
     assert run_to_end(c, 'set_configurable_digital_input_action(2, "freedrive")\n') == []
-    assert c._api.freedrive is None
-    c._regs.digital_in = 1 << 10  # configurable input 2 wired high
+    assert c.api.devices.freedrive is None
+    c.registers.digital_in = 1 << 10  # configurable input 2 wired high
     c.tick()
-    assert c._api.freedrive == (1, 1, 1, 1, 1, 1)
-    c._regs.digital_in = 0
+    assert c.api.devices.freedrive == (1, 1, 1, 1, 1, 1)
+    c.registers.digital_in = 0
     c.tick()
-    assert c._api.freedrive is None
+    assert c.api.devices.freedrive is None
     assert run_to_end(c, "set_input_actions_to_default()\n") == []
-    c._regs.digital_in = 1 << 10
+    c.registers.digital_in = 1 << 10
     c.tick()
-    assert c._api.freedrive is None
+    assert c.api.devices.freedrive is None

@@ -53,7 +53,7 @@ def test_frames_attached_to_the_tcp_follow_it(c: Controller) -> None:
     assert s.output_double_registers[2] == pytest.approx(0.15)  # fixture stays in the world
     assert s.output_double_registers[3] == pytest.approx(0.0, abs=1e-6)
     assert s.output_bit_registers & 0b111 == 0b111
-    assert c._api.world.frames == {}  # the world model ends with the program
+    assert c.api.tracking.world.frames == {}  # the world model ends with the program
 
 
 @pytest.mark.parametrize(
@@ -137,7 +137,7 @@ def test_a_linear_conveyor_moves_the_tcp_along_its_direction(c: Controller) -> N
 def test_a_pulse_decoder_counts_input_edges(c: Controller) -> None:
     start(c, "encoder_enable_pulse_decode(1, 3, 8, 9)\nsleep(10)\n")
     for level in [1, 0, 1, 0, 1, 0, 0, 1]:
-        c._regs.digital_in = level << 8  # configurable input 0 = pin 8
+        c.registers.digital_in = level << 8  # configurable input 0 = pin 8
         c.tick()
     assert c.snapshot().encoder1_raw == 4  # rising edges
     assert run_to_end(c, "x = encoder_unwind_delta_tick_count(1, 2147483647 + 2147483643)\n"
@@ -211,6 +211,6 @@ def test_a_tracking_ends_with_its_program_and_the_arm_stays_put(c: Controller) -
     for _ in range(50):
         c.tick()
     s = c.snapshot()
-    assert not c._api.tracking_active
+    assert not c.api.tracking.tracking_active
     assert s.actual_TCP_pose[1] == pytest.approx(y0 + 0.02, abs=1e-4)
     assert s.target_TCP_pose[1] == pytest.approx(y0 + 0.02, abs=1e-4)

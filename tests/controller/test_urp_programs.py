@@ -291,7 +291,7 @@ def test_waits_for_a_digital_input_and_for_an_expression(tmp_path: Path) -> None
     c.play_program()
     c.run_for(0.5)
     assert texts(c.drain_messages(seq)) == []
-    c._regs.digital_in |= 1 << 2  # the wire on DI2 closes
+    c.registers.digital_in |= 1 << 2  # the wire on DI2 closes
     c.run_for(0.1)
     assert texts(c.drain_messages(seq)) == ["input high"]
     c.apply_rtde_inputs({"input_bit_register_64": True})

@@ -323,7 +323,7 @@ def test_the_tick_that_starts_a_large_program_does_not_analyse_it() -> None:
     build, start = [], []
     for _ in range(3):
         t = time.perf_counter()
-        Interpreter(program, c._api)  # noqa: SLF001 - what the tick used to do
+        Interpreter(program, c.api)  # what the tick used to do
         build.append(time.perf_counter() - t)
         c.load_script(text)
         t = time.perf_counter()

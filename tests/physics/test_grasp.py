@@ -29,14 +29,14 @@ def _around(c: Controller, name: str, lift: float = 0.0) -> None:
     x, y, _ = plant.body_poses()[name][:3]
     q = _grasp_pose(plant, x, y, 0.004 + lift)
     plant.reset(q)
-    c._target_q = q  # the arm holds here (test set-up: the controller's own setpoint)
+    c.arm.target_q = q  # the arm holds here (test set-up: the controller's own setpoint)
     c.run_for(0.1)
 
 
 def _lift(c: Controller, dz: float, seconds: float) -> None:
     plant = c.plant
     assert isinstance(plant, MujocoPlant)
-    q0 = c._target_q.copy()
+    q0 = c.arm.target_q.copy()
     pose = kin.fk_tcp(UR3E, q0, TCP)
     q1 = np.asarray(kin.ik_nearest(UR3E, [*pose[:2], pose[2] + dz, *pose[3:]], q0, tcp=TCP))
     c.load_script(

@@ -1,0 +1,148 @@
+"""The motion handles the script API returns: the interpreter polls ``is_done()`` once a tick.
+
+A handle is done when its motion is no longer the arm's active one (another replaced it, it
+ended, a stop took over), or earlier by its own rule: after ``t`` of the motion's own time
+(servoj, speed with ``t``), once a condition holds (speed reached, within the blend radius),
+at the blend entry of a blended move, after one control cycle (direct_torque). Cancelling a
+handle (its thread was killed) stops the motion if it is still the active one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from rtde_emu.controller.parts import ArmSetpoint
+from rtde_emu.controller.planning import PlannedMotion, PlanRefusal
+from rtde_emu.physics.blend import SequenceMotion
+from rtde_emu.script import RobotApiError
+from rtde_emu.state import TICK_S
+
+CANCEL_DECEL = 10.0  # rad/s^2: stop of a motion whose thread was killed
+
+
+class MotionHandleImpl:
+    """Motion handle returned to the interpreter: done when its motion is no longer active."""
+
+    __slots__ = ("_arm", "_motion")
+
+    def __init__(self, arm: ArmSetpoint, motion: object) -> None:
+        self._arm = arm
+        self._motion = motion
+
+    def is_done(self) -> bool:
+        return self._arm.motion is not self._motion
+
+    def cancel(self) -> None:
+        arm = self._arm
+        if arm.motion is self._motion and not getattr(self._motion, "done", False):
+            arm.begin_stop(CANCEL_DECEL)
+
+
+class PlannedHandle(MotionHandleImpl):
+    """The handle of a move planned off the tick (controller/planning.py): done when neither
+    the plan nor the motion it became is in the slot; a plan refused with a runtime error
+    raises it here, at the call the script is waiting on."""
+
+    __slots__ = ()
+
+    def is_done(self) -> bool:
+        m = self._motion
+        assert isinstance(m, PlannedMotion)
+        if m.error is not None and m.refusal is PlanRefusal.RUNTIME_ERROR:
+            raise RobotApiError(m.error)
+        cur = self._arm.motion
+        return not (cur is m or (m.planned is not None and cur is m.planned))
+
+    def cancel(self) -> None:
+        arm = self._arm
+        m = self._motion
+        assert isinstance(m, PlannedMotion)
+        if arm.motion is m or (m.planned is not None and arm.motion is m.planned):
+            arm.begin_stop(CANCEL_DECEL)
+
+
+class TimedHandle(MotionHandleImpl):
+    """Done after ``t`` seconds of the motion's own time (servoj, speed with ``t``), or when its
+    motion is gone.
+
+    The motion's clock runs at the speed slider (and stops while paused): at 25 % a
+    ``speedj(qd, a, 0.002)`` blocks for four ticks and still covers its whole step, as on the
+    controller; a driver that steps its own trajectory with such calls (UR's External Control
+    splines) then follows it at a quarter of the speed without falling behind it.
+    """
+
+    __slots__ = ("_motion_until",)
+
+    def __init__(self, arm: ArmSetpoint, motion: object, seconds: float) -> None:
+        super().__init__(arm, motion)
+        elapsed = float(getattr(motion, "elapsed", 0.0))
+        self._motion_until = elapsed + max(float(seconds), TICK_S) - 1e-9
+
+    def is_done(self) -> bool:
+        if super().is_done():
+            return True
+        return float(getattr(self._motion, "elapsed", math.inf)) >= self._motion_until
+
+
+class CycleHandle:
+    """Done once the controller has run the tick after its creation (direct_torque: one
+    control cycle per call)."""
+
+    __slots__ = ("_clock", "_step")
+
+    def __init__(self, clock: Callable[[], int]) -> None:
+        self._clock = clock  # the controller's tick count
+        self._step = clock()
+
+    def is_done(self) -> bool:
+        return self._clock() > self._step
+
+    def cancel(self) -> None:
+        return None
+
+
+class UntilHandle(MotionHandleImpl):
+    """Done when ``ready()`` holds, or when its motion is gone."""
+
+    __slots__ = ("_ready",)
+
+    def __init__(self, arm: ArmSetpoint, motion: object, ready: Callable[[], bool]) -> None:
+        super().__init__(arm, motion)
+        self._ready = ready
+
+    def is_done(self) -> bool:
+        return super().is_done() or self._ready()
+
+
+class BlendHandle:
+    """Handle of a move in a blended sequence: done once the arm enters its blend zone (or the
+    sequence ends, or another motion replaces it)."""
+
+    __slots__ = ("_arm", "_seq", "_at")
+
+    def __init__(self, arm: ArmSetpoint, seq: SequenceMotion, at: float) -> None:
+        self._arm = arm
+        self._seq = seq
+        self._at = at
+
+    def is_done(self) -> bool:
+        seq = self._seq
+        return self._arm.motion is not seq or seq.elapsed >= self._at
+
+
+class DoneHandle:
+    __slots__ = ()
+
+    def is_done(self) -> bool:
+        return True
+
+
+class StoppedHandle:
+    """A move the controller refused with a protective stop: it never completes (the stop ends
+    the program at the start of the next cycle)."""
+
+    __slots__ = ()
+
+    def is_done(self) -> bool:
+        return False
