@@ -309,6 +309,13 @@ async def start_robot_api(hub: Hub, config: Config) -> RobotApi | None:
     return api
 
 
+def _url_host(host: str) -> str:
+    """The address a browser on this machine opens: 0.0.0.0 serves 127.0.0.1 too."""
+    if host in ("0.0.0.0", ""):
+        return "127.0.0.1"
+    return f"[{host}]" if ":" in host else host
+
+
 def banner(emu: Emulator) -> str:
     s = emu.controller.snapshot()
     ports = "  ".join(f"{name} {port}" for name, port in emu.ports().items())
@@ -325,6 +332,7 @@ def banner(emu: Emulator) -> str:
         f"{emu.controller.model.payload_kg:g} kg payload) + Robotiq Hand-E ({scene})\n"
         f"  state    {s.robot_mode.name}, safety {s.safety_mode.name}, {control}\n"
         f"{start_line}"
+        f"  live     http://{_url_host(emu.config.host)}:{emu.config.ports.camera}/\n"
         f"  Ctrl-C to stop"
     )
 

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import re
 import signal
 import socket
 import subprocess
 import sys
 import time
+import urllib.request
 from collections.abc import Callable
 
 import pytest
@@ -23,6 +25,11 @@ def test_banner_names_address_ports_robot_and_state(robot: Robot) -> None:
     for port in ("30004", "30003", "29999", "63352"):
         assert port in text
     assert "UR3e" in text and "RUNNING" in text and "NORMAL" in text
+    # the live view's address, which a browser on this machine opens
+    match = re.search(r"live +(http://\S+)", text)
+    assert match is not None, text
+    with urllib.request.urlopen(match.group(1), timeout=10) as reply:
+        assert reply.status == 200 and b"<html" in reply.read(4096).lower()
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
