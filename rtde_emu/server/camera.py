@@ -19,24 +19,21 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import ctypes.util
-import json
 import os
-import struct
 import subprocess
 import sys
 import threading
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from rtde_emu.controller.world import WorldSnapshot
 from rtde_emu.physics.render import GL_BACKENDS
+from rtde_emu.server import framing
 
 WORKER_START_TIMEOUT_S = 30.0
 MAX_FRAME_BYTES = 16 * 1024 * 1024  # a JPEG reply, read whole by the event loop
 JPEG_QUALITY = 85
-MAX_MESSAGE_HEADER_BYTES = 16 * 1024
 
 
 class RenderWorker:
@@ -135,7 +132,7 @@ class RenderWorker:
         timer = threading.Timer(WORKER_START_TIMEOUT_S, proc.kill)
         timer.start()
         try:
-            hello, _ = _read_message(proc.stdout)  # type: ignore[arg-type]
+            hello, _ = framing.read_blocking(proc.stdout)  # type: ignore[arg-type]
         except (OSError, ValueError, EOFError) as exc:
             hello = {"ok": False, "error": f"worker exited ({exc or 'no reply'})"}
         finally:
@@ -172,8 +169,8 @@ class RenderWorker:
         header = {"camera": camera, "kind": kind, "width": width, "height": height}
         with self._lock:
             try:
-                _write_message(proc.stdin, header, snap.qpos)  # type: ignore[arg-type]
-                reply, payload = _read_message(proc.stdout)  # type: ignore[arg-type]
+                framing.write_blocking(proc.stdin, header, snap.qpos)  # type: ignore[arg-type]
+                reply, payload = framing.read_blocking(proc.stdout)  # type: ignore[arg-type]
             except (OSError, ValueError, EOFError) as exc:
                 self.error = f"the render worker stopped ({exc})"
                 proc.kill()
@@ -214,8 +211,8 @@ class RenderWorker:
         header = {"camera": camera, "kind": kind, "width": width, "height": height}
         async with self._alock:  # type: ignore[union-attr]
             try:
-                transport.write(_message(header, qpos))
-                reply, payload = await asyncio.wait_for(_read_reply(reader), timeout)
+                transport.write(framing.encode(header, qpos))
+                reply, payload = await asyncio.wait_for(framing.read(reader), timeout)
             except TimeoutError:
                 self.error = f"the render worker did not answer within {timeout:g} s"
                 proc.kill()
@@ -265,44 +262,6 @@ def gl_backends() -> tuple[str, ...]:
     return (chosen,)
 
 
-async def _read_reply(reader: asyncio.StreamReader) -> tuple[dict[str, Any], bytes]:
-    (size,) = struct.unpack(">I", await reader.readexactly(4))
-    if size > MAX_MESSAGE_HEADER_BYTES:
-        raise ValueError("message header too large")
-    reply = json.loads(await reader.readexactly(size))
-    n = int(reply.get("n", 0))
-    return reply, (await reader.readexactly(n) if n else b"")
-
-
-def _message(header: dict[str, Any], payload: bytes = b"") -> bytes:
-    head = json.dumps({**header, "n": len(payload)}).encode()
-    return struct.pack(">I", len(head)) + head + payload
-
-
-def _write_message(stream: Any, header: dict[str, Any], payload: bytes = b"") -> None:
-    stream.write(_message(header, payload))
-    stream.flush()
-
-
-def _read_exactly(stream: Any, n: int) -> bytes:
-    data = b""
-    while len(data) < n:
-        chunk = stream.read(n - len(data))
-        if not chunk:
-            raise EOFError("end of stream")
-        data += chunk
-    return data
-
-
-def _read_message(stream: Any) -> tuple[dict[str, Any], bytes]:
-    (size,) = struct.unpack(">I", _read_exactly(stream, 4))
-    if size > MAX_MESSAGE_HEADER_BYTES:
-        raise ValueError("message header too large")
-    header = json.loads(_read_exactly(stream, size))
-    n = int(header.get("n", 0))
-    return header, _read_exactly(stream, n) if n else b""
-
-
 def render_worker_main() -> None:
     """Entry point of the render worker process: ``argv[1]`` is the scene path, ``argv[2]`` the
     arm's model name.
@@ -330,17 +289,17 @@ def render_worker_main() -> None:
         except Exception:  # noqa: BLE001 - the renderer's name is only informative
             pass
     except Exception as exc:  # noqa: BLE001 - reported to the parent, which tries another GL
-        _write_message(out, {"ok": False, "error": f"{type(exc).__name__}: {exc}"})
+        framing.write_blocking(out, {"ok": False, "error": f"{type(exc).__name__}: {exc}"})
         return
     # the lowest priority once drawing: the control loop and the servers come first (the
     # set-up above, a burst of a second or two, runs at the parent's priority so that the
     # first frame is not starved on a busy machine)
     with contextlib.suppress(OSError):
         os.nice(19)
-    _write_message(out, {"ok": True, "renderer": gl, "cameras": list(renderer.cameras)})
+    framing.write_blocking(out, {"ok": True, "renderer": gl, "cameras": list(renderer.cameras)})
     while True:
         try:
-            req, payload = _read_message(inp)
+            req, payload = framing.read_blocking(inp)
         except (EOFError, ValueError, OSError):
             return
         try:
@@ -357,6 +316,6 @@ def render_worker_main() -> None:
                 img = rgb
             buf = io.BytesIO()
             Image.fromarray(img).save(buf, format="JPEG", quality=JPEG_QUALITY)
-            _write_message(out, {"ok": True}, buf.getvalue())
+            framing.write_blocking(out, {"ok": True}, buf.getvalue())
         except Exception as exc:  # noqa: BLE001 - one bad request never ends the worker
-            _write_message(out, {"ok": False, "error": str(exc)})
+            framing.write_blocking(out, {"ok": False, "error": str(exc)})

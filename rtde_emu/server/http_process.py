@@ -32,18 +32,17 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import json
 import logging
 import os
 import signal
 import socket
-import struct
 import subprocess
 import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from rtde_emu.server import framing
 from rtde_emu.server.base import Hub, PortInUse
 from rtde_emu.server.limits import PORT_LIMITS, ConnectionGate
 from rtde_emu.server.robot_source import CAMERA_PORT, HubSource, RobotSource
@@ -51,25 +50,7 @@ from rtde_emu.server.robot_source import CAMERA_PORT, HubSource, RobotSource
 log = logging.getLogger(__name__)
 
 MAX_RESTARTS = 5
-MAX_MESSAGE_BYTES = 4 * 1024 * 1024
 BRIDGE_TIMEOUT_S = 10.0
-_HEAD = struct.Struct(">I")
-
-
-def _message(header: dict[str, Any], payload: bytes = b"") -> bytes:
-    head = json.dumps({**header, "n": len(payload)}, separators=(",", ":")).encode()
-    return _HEAD.pack(len(head)) + head + payload
-
-
-async def _read_message(reader: asyncio.StreamReader) -> tuple[dict[str, Any], bytes]:
-    (size,) = _HEAD.unpack(await reader.readexactly(_HEAD.size))
-    if size > MAX_MESSAGE_BYTES:
-        raise ValueError("bridge message too large")
-    header = json.loads(await reader.readexactly(size))
-    n = int(header.get("n", 0))
-    if n > MAX_MESSAGE_BYTES:
-        raise ValueError("bridge payload too large")
-    return header, (await reader.readexactly(n) if n else b"")
 
 
 def bind_listener(host: str, port: int = CAMERA_PORT) -> socket.socket:
@@ -206,7 +187,7 @@ class HttpProcess:
         try:
             while True:
                 try:
-                    header, _ = await _read_message(reader)
+                    header, _ = await framing.read(reader)
                 except (asyncio.IncompleteReadError, ConnectionError, ValueError):
                     return
                 writer.write(await self._answer(header))
@@ -219,19 +200,19 @@ class HttpProcess:
         try:
             if op == "qpos":
                 qpos = await self.source.qpos()
-                return _message({"id": rid, "none": qpos is None}, qpos or b"")
+                return framing.encode({"id": rid, "none": qpos is None}, qpos or b"")
             if op == "world":
-                return _message({"id": rid, "value": await self.source.world()})
+                return framing.encode({"id": rid, "value": await self.source.world()})
             if op == "live":
-                return _message({"id": rid, "value": await self.source.live()})
+                return framing.encode({"id": rid, "value": await self.source.live()})
             if op == "clients":
-                return _message({"id": rid, "value": await self.source.clients()})
+                return framing.encode({"id": rid, "value": await self.source.clients()})
             if op == "warn":
                 self.warn(str(header.get("text", "")))
-                return _message({"id": rid, "value": None})
-            return _message({"id": rid, "error": f"unknown request {op!r}"})
+                return framing.encode({"id": rid, "value": None})
+            return framing.encode({"id": rid, "error": f"unknown request {op!r}"})
         except Exception as exc:  # noqa: BLE001 - answered to the child, never raised here
-            return _message({"id": rid, "error": repr(exc)})
+            return framing.encode({"id": rid, "error": repr(exc)})
 
     async def _reap(self) -> None:
         proc, self._proc = self._proc, None
@@ -278,7 +259,7 @@ class BridgeSource(RobotSource):
     async def _receive(self) -> None:
         try:
             while True:
-                header, payload = await _read_message(self._reader)
+                header, payload = await framing.read(self._reader)
                 fut = self._waiting.pop(int(header.get("id", -1)), None)
                 if fut is not None and not fut.done():
                     fut.set_result((header, payload))
@@ -299,7 +280,7 @@ class BridgeSource(RobotSource):
             asyncio.get_running_loop().create_future()
         )
         self._waiting[rid] = fut
-        self._writer.write(_message({"id": rid, "op": op, **fields}))
+        self._writer.write(framing.encode({"id": rid, "op": op, **fields}))
         header, payload = await asyncio.wait_for(fut, BRIDGE_TIMEOUT_S)
         if "error" in header:
             raise RuntimeError(str(header["error"]))
