@@ -349,7 +349,7 @@ def start_viewer(emu: Emulator) -> None:
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         return warn("no display (DISPLAY is not set); running without the viewer")
     try:
-        import mujoco.viewer  # type: ignore[import-untyped]
+        import mujoco.viewer
 
         handle = mujoco.viewer.launch_passive(plant.model, plant.data)
     except Exception as exc:  # noqa: BLE001 - the emulator runs on without its viewer

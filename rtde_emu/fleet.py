@@ -32,6 +32,7 @@ import os
 import signal
 import sys
 from dataclasses import dataclass, field
+from typing import Any
 
 from rtde_emu.config import Ports
 from rtde_emu.physics.robots import MODELS, robot_model
@@ -212,9 +213,8 @@ class Fleet:
         stop_wait = asyncio.create_task(self._stop.wait())
         ready_wait = asyncio.create_task(self._all_ready.wait())
         everyone_done = asyncio.gather(*watchers)
-        done, _ = await asyncio.wait(
-            {stop_wait, ready_wait, everyone_done}, return_when=asyncio.FIRST_COMPLETED
-        )
+        waits: set[asyncio.Future[Any]] = {stop_wait, ready_wait, everyone_done}
+        done, _ = await asyncio.wait(waits, return_when=asyncio.FIRST_COMPLETED)
         if ready_wait in done and not self._stop.is_set():
             print(
                 table(
@@ -224,7 +224,8 @@ class Fleet:
                 ),
                 flush=True,
             )
-            await asyncio.wait({stop_wait, everyone_done}, return_when=asyncio.FIRST_COMPLETED)
+            rest: set[asyncio.Future[Any]] = {stop_wait, everyone_done}
+            await asyncio.wait(rest, return_when=asyncio.FIRST_COMPLETED)
         self._stop.set()
         await self._terminate_all()
         await everyone_done

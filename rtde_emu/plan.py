@@ -24,7 +24,13 @@ import numpy as np
 from rtde_emu.controller.controller import HOME_Q
 from rtde_emu.physics import kinematics as kin
 from rtde_emu.physics.robots import MODELS, UR3E, RobotModel, robot_model
-from rtde_emu.physics.trajectory import MotionError, plan_movej, plan_movel
+from rtde_emu.physics.trajectory import (
+    JointMotion,
+    LinearMotion,
+    MotionError,
+    plan_movej,
+    plan_movel,
+)
 from rtde_emu.state import TICK_S
 
 
@@ -63,6 +69,7 @@ def plan(
 ) -> PlanReport:
     """Plan one move and step it to the end on the controller's 2 ms grid."""
     q0 = np.asarray(start, dtype=float)
+    motion: JointMotion | LinearMotion
     if kind == "movej":
         motion = plan_movej(
             q0,
@@ -111,7 +118,7 @@ def plan(
         peak_qd=tuple(float(x) for x in peak_qd),
         peak_qdd=tuple(float(x) for x in peak_qdd),
         q_goal=tuple(float(x) for x in q),
-        branch=ik_branch(model, q),
+        branch=ik_branch(model, [float(x) for x in q]),
         max_line_deviation_m=deviation if kind == "movel" else None,
     )
 

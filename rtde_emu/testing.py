@@ -381,7 +381,7 @@ class URRobot:
         Port 4242 is served by its own process, which may still be starting right after the
         robot came up (seconds on a loaded machine): the request waits for it."""
         with urllib.request.urlopen(f"{self.url}/world", timeout=timeout) as r:
-            return json.load(r)  # type: ignore[no-any-return]
+            return json.load(r)
 
     def wait_for(
         self, predicate: Callable[[dict[str, Any]], bool], timeout: float = 10.0
@@ -488,7 +488,7 @@ def _attach(item: pytest.Item, robot: URRobot) -> None:
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Iterator[None]:
-    outcome = yield
+    outcome: Any = yield
     report = outcome.get_result()
     robots = item.stash.get(_ROBOTS_KEY, [])
     if not report.failed or not robots:

@@ -37,7 +37,7 @@ import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, Future
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 import numpy as np
 
@@ -75,6 +75,7 @@ from rtde_emu.script import (
     RUNTIME_TOO_MUCH_BEHIND,
     Interpreter,
     Program,
+    RobotApi,
     ScriptRuntimeError,
     ScriptSyntaxError,
 )
@@ -169,6 +170,9 @@ class Controller:
         self.planner: Executor | None = None
         self.programs = ProgramStore(programs_dir)  # dashboard load/play (controller/programs.py)
         self.api = ScriptApi(self, self.force)  # the controller as URScript sees it
+        # what the interpreter is given: the ScriptApi, assembled from its parts at run time
+        # (script_api.py), which a type checker cannot see; a test checks every method is there
+        self.robot_api = cast(RobotApi, self.api)
         self.api.devices.gravity = start.gravity  # the installation's mounting
         self._collisions = CollisionWatch()
         self._derivation = SnapshotDerivation(model)
@@ -256,14 +260,14 @@ class Controller:
             return self.refuse_script(exc.message, exc.line, exc.column)
         # Built here too: an interpreter analyses the whole program first (70 ms for a
         # 20,000-line one), which the tick must not wait for. It touches nothing until stepped.
-        interp = Interpreter(program, self.api)
+        interp = Interpreter(program, self.robot_api)
         return self.submit(lambda: self._start_program(program, interp))
 
-    def refuse_script(self, message: str, line: int = 1, column: int = 1) -> Future[str]:
+    def refuse_script(self, message: str, line: int = 1, column: int = 1) -> Future[str | None]:
         """Publish why a script will not run, as the runtime exception a compile error gives
         (also for script the servers could not hand over: a program over their size limit)."""
 
-        def report() -> str:
+        def report() -> str | None:
             self.publish(MessageKind.RUNTIME_EXCEPTION, message, line=line, column=column)
             return message
 
@@ -731,7 +735,7 @@ class Controller:
 
     # ------------------------------------------------------------------ internals: program
     def _start_program(self, program: Program, interp: Interpreter | None = None) -> None:
-        interp = interp or Interpreter(program, self.api)
+        interp = interp or Interpreter(program, self.robot_api)
         if program.kind == "sec":
             # A secondary program runs to completion within this tick, beside the main program.
             interp.step()

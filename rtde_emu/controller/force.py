@@ -54,6 +54,7 @@ the sensor's value is cached by the plant's readings, so a sleeping plant costs 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 
@@ -424,7 +425,7 @@ class ForceControl:
         c = self._c
         frame = getattr(c.plant, "flange_frame", None)
         if frame is not None:
-            return frame()  # type: ignore[no-any-return]
+            return frame()
         q = c.plant.joint_positions()
         return kin.fk_flange(c.model, q), kin.jacobian(c.model, q)
 
@@ -586,7 +587,7 @@ class ForceControl:
                         f"Protective stop: force mode deviation on the non-compliant axis {axis} "
                         f"({d:.4f} > {lim[i]:.4f})"
                     )
-                    c.later(lambda r=reason: c.enter_protective_stop(r))
+                    c.later(functools.partial(c.enter_protective_stop, reason))
                     break
         e = np.array((-d_pos[0], -d_pos[1], -d_pos[2], *rot_err))
         q_act = plant.joint_positions()

@@ -83,7 +83,7 @@ class ArmSetpoint:
             return
         self.motion = plan_stop(self.target_q, self.target_qd, decel)
 
-    def halt_at(self, q: Sequence[float]) -> None:
+    def halt_at(self, q: Sequence[float] | np.ndarray) -> None:
         """No motion, at rest at ``q`` (a collision, torque control, a tracking that ends)."""
         self.motion = None
         self.target_q = np.array(q, dtype=float)

@@ -100,7 +100,8 @@ class Registers:
                 bit = 1 << n
                 self.input_bits = self.input_bits | bit if value else self.input_bits & ~bit
             elif name == "external_force_torque":
-                self.external_wrench = tuple(float(x) for x in value)  # type: ignore[attr-defined]
+                w = [float(x) for x in value]  # type: ignore[attr-defined]
+                self.external_wrench = (w[0], w[1], w[2], w[3], w[4], w[5])
         for mask_name, value_name, shift in (
             ("standard_digital_output_mask", "standard_digital_output", 0),
             ("configurable_digital_output_mask", "configurable_digital_output", 8),

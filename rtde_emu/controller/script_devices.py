@@ -202,21 +202,21 @@ class Devices:
         }
 
     # ---- settings
-    def configure(self, name: str, value: object) -> None:
+    def configure(self, name: str, value: Any) -> None:
         regs = self._c.registers
         if name == "tool_output_mode":
-            self.tool_output_mode = int(value)  # type: ignore[call-overload]
+            self.tool_output_mode = int(value)
         elif name == "tool_digital_output_mode":
-            n, mode = value  # type: ignore[misc]
+            n, mode = value
             self.tool_digital_output_modes[n] = mode
         elif name in ("standard_analog_input_domain", "standard_analog_output_domain"):
-            port, domain = value  # type: ignore[misc]
+            port, domain = value
             bit = 1 << (port if name == "standard_analog_input_domain" else 2 + port)
             regs.analog_io_types = (
                 regs.analog_io_types | bit if domain else regs.analog_io_types & ~bit
             )
         elif name == "tool_analog_input_domain":
-            port, domain = value  # type: ignore[misc]
+            port, domain = value
             bit = 1 << port
             t = self.tool_analog_input_types
             self.tool_analog_input_types = t | bit if domain else t & ~bit
@@ -224,10 +224,10 @@ class Devices:
             if value is None:
                 self.input_actions.clear()
             else:
-                bank, port, action = value  # type: ignore[misc]
+                bank, port, action = value
                 self.input_actions[(bank, port)] = action
         elif name == "runstate_output":
-            bank, n, choice = value  # type: ignore[misc]
+            bank, n, choice = value
             self.runstate_outputs[(bank, n)] = choice
         elif name in self.settings:
             self.settings[name] = value
@@ -369,12 +369,12 @@ class Devices:
         f = OUTPUT_FIELDS.get(key)
         if f is None or f.getter is None:
             raise RobotApiError(f"get_rtde_value: {key} is not an RTDE output field")
-        value = f.getter(self._c.snapshot())
+        value: Any = f.getter(self._c.snapshot())
         if f.rtde_type == "BOOL":
             return bool(value)
         if isinstance(value, tuple | list):
             return [float(x) if f.rtde_type.endswith("D") else int(x) for x in value]
-        return float(value) if f.rtde_type == "DOUBLE" else int(value)  # type: ignore[call-overload]
+        return float(value) if f.rtde_type == "DOUBLE" else int(value)
 
     # ---- Modbus (controller/modbus_client.py)
     def _unit(self, ip: str) -> tuple[str, int]:

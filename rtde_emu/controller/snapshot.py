@@ -133,7 +133,7 @@ class SnapshotDerivation:
             if len(self._tcp_parts) > _CACHE_LIMIT:
                 self._tcp_parts.clear()
             parts = self._tcp_parts[tcp] = kin.tcp_parts(tcp)
-        hit = kin.tcp_readout(self.model, q, qd, parts)  # type: ignore[arg-type]
+        hit = kin.tcp_readout(self.model, q, qd, parts)
         if len(self._readouts) > _CACHE_LIMIT:
             self._readouts.clear()
         self._readouts[key] = hit
@@ -262,13 +262,13 @@ def build_snapshot(
         output_double_registers=tuple(regs.output_double),
         payload=arm.payload,
         payload_cog=arm.payload_cog,
-        payload_inertia=api.payload_inertia,  # type: ignore[arg-type]
+        payload_inertia=api.payload_inertia,
         tool_output_voltage=c.tool_voltage,
         gripper=c.gripper.snapshot(),
         target_base_wrench=target_base_wrench(
             api.force_mode_params if interp is not None else None
         ),
-        **api.devices.snapshot_fields(),  # type: ignore[arg-type]
+        **api.devices.snapshot_fields(),
         _derive=derivation,
         _raw=raw,
     )

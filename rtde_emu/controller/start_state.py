@@ -248,9 +248,7 @@ def parse_installation(data: bytes, source: str = "installation") -> Installatio
     )
 
 
-def _numbers(  # type: ignore[no-untyped-def]
-    text: str, n: int, what: str, bad
-) -> tuple[float, ...]:
+def _numbers(text: str, n: int, what: str, bad) -> tuple[float, ...]:
     parts = [t.strip() for t in text.replace(";", ",").split(",")]
     try:
         values = tuple(float(t) for t in parts)
@@ -263,14 +261,14 @@ def _numbers(  # type: ignore[no-untyped-def]
     return values
 
 
-def _mass(text: str, what: str, bad) -> float:  # type: ignore[no-untyped-def]
+def _mass(text: str, what: str, bad) -> float:
     (m,) = _numbers(text, 1, what, bad)
     if m < 0:
         raise bad(f"{what} {text!r} is negative")
     return m
 
 
-def _tcp_and_payload(root: ET.Element, bad):  # type: ignore[no-untyped-def]
+def _tcp_and_payload(root: ET.Element, bad):
     settings = [e for e in root if e.tag == "TCPSettings" or e.tag.endswith("TCPSettingsImpl")]
     tcp_name = tcp = mass = cog = None
     if len(settings) > 1:
@@ -321,7 +319,7 @@ def _tcp_and_payload(root: ET.Element, bad):  # type: ignore[no-untyped-def]
     return tcp_name, tcp, mass, cog
 
 
-def _mounting(root: ET.Element, bad) -> tuple[float, float] | None:  # type: ignore[no-untyped-def]
+def _mounting(root: ET.Element, bad) -> tuple[float, float] | None:
     found: list[ET.Element] = []
     for top in root:
         if top.tag in ("GeomFeatures", "Features"):
@@ -334,7 +332,7 @@ def _mounting(root: ET.Element, bad) -> tuple[float, float] | None:  # type: ign
     return base, tilt
 
 
-def _tool_voltage(root: ET.Element, bad) -> int | None:  # type: ignore[no-untyped-def]
+def _tool_voltage(root: ET.Element, bad) -> int | None:
     text = root.get("toolOutputVoltage")
     if text is None:
         comm = root.find("ToolCommSettings")

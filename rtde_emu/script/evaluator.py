@@ -43,7 +43,7 @@ from __future__ import annotations
 import operator
 from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 from rtde_emu.script import ast
 from rtde_emu.script.api import RobotApi
@@ -562,7 +562,7 @@ class Evaluator:
         return self._sync_expr[type(e)](e, f)
 
     def _e_literal(self, e: ast.Literal, f: Frame) -> Value:
-        return e.value
+        return cast(Value, e.value)  # a value the resolver folded (resolver._fold)
 
     def _e_name(self, e: ast.Name, f: Frame) -> Value:
         try:
@@ -604,7 +604,7 @@ class Evaluator:
                 return negate(v)
             if not is_number(v):
                 raise ScriptValueError(f"unary + not defined for {type_name(v)}")
-            return v  # type: ignore[no-any-return]
+            return v
         except ScriptValueError as err:
             raise _err(err.message, e.span) from None
 
@@ -616,7 +616,7 @@ class Evaluator:
         if (ta is int or ta is float) and (tb is int or tb is float):
             fast = _NUMBER_OPS.get(e.op)
             if fast is not None:
-                return fast(a, b)  # type: ignore[no-any-return]
+                return fast(a, b)
         try:
             if e.op in ("+", "-", "*", "/", "%"):
                 return arith(e.op, a, b)

@@ -317,7 +317,7 @@ def arith(op: str, a: object, b: object) -> Value:
 
 def negate(v: object) -> Value:
     if is_number(v):
-        return -v  # type: ignore[operator, no-any-return]
+        return -v  # type: ignore[operator]
     if isinstance(v, tuple):
         return tuple(negate(x) for x in v)
     raise ScriptValueError(f"unary - not defined for {type_name(v)}")

@@ -42,7 +42,7 @@ import logging
 import os
 import socket
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Coroutine
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -323,9 +323,9 @@ class BaseConnection(asyncio.Protocol):
         if self.transport is not None and not self.closed:
             self.transport.close()
 
-    def spawn(self, coro: object) -> None:
+    def spawn(self, coro: Coroutine[Any, Any, Any]) -> None:
         """Run a coroutine for this connection; failures are logged, never raised to the loop."""
-        task = asyncio.ensure_future(coro)  # type: ignore[arg-type]
+        task = asyncio.ensure_future(coro)
         task.add_done_callback(self._task_done)
 
     def _task_done(self, task: asyncio.Future[object]) -> None:
@@ -594,8 +594,8 @@ class RequestReplyConnection(PacedReader, BaseConnection):
 
 
 async def listen(
-    host: str, port: int, factory: Callable[[], asyncio.Protocol]
-) -> asyncio.AbstractServer:
+    host: str, port: int, factory: Callable[[], asyncio.BaseProtocol]
+) -> asyncio.Server:
     """Bind a listener; an address already in use becomes :class:`PortInUse`."""
     loop = asyncio.get_running_loop()
     try:

@@ -211,7 +211,7 @@ class RenderWorker:
         header = {"camera": camera, "kind": kind, "width": width, "height": height}
         async with self._alock:  # type: ignore[union-attr]
             try:
-                transport.write(framing.encode(header, qpos))
+                transport.write(framing.encode(header, qpos or b""))
                 reply, payload = await asyncio.wait_for(framing.read(reader), timeout)
             except TimeoutError:
                 self.error = f"the render worker did not answer within {timeout:g} s"
@@ -283,7 +283,7 @@ def render_worker_main() -> None:
         )
         gl = ""
         try:
-            from OpenGL import GL  # type: ignore[import-untyped]
+            from OpenGL import GL
 
             gl = GL.glGetString(GL.GL_RENDERER).decode()
         except Exception:  # noqa: BLE001 - the renderer's name is only informative

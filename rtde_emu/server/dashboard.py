@@ -26,6 +26,7 @@ import time
 import zipfile
 from collections.abc import Awaitable, Callable
 from concurrent.futures import Future
+from typing import Any
 
 from rtde_emu.controller.policy import Entry
 from rtde_emu.controller.programs import ProgramInvalid, ProgramNotFound
@@ -228,7 +229,7 @@ async def _set_user_role(c: DashboardServerConnection, cmd: db.Command) -> bytes
     return db.render(Reply.SETTING_USER_ROLE, role=role)
 
 
-def _state(c: DashboardServerConnection):  # type: ignore[no-untyped-def]
+def _state(c: DashboardServerConnection):
     return c.controller.snapshot()
 
 
@@ -265,7 +266,7 @@ async def _generate_support_file(c: DashboardServerConnection, cmd: db.Command) 
 
 
 def _fault(
-    start: Callable[[DashboardServerConnection, str], Future[object]], ok: db.EmuReply
+    start: Callable[[DashboardServerConnection, str], Future[Any]], ok: db.EmuReply
 ) -> Handler:
     async def handler(c: DashboardServerConnection, cmd: db.Command) -> bytes:
         done = await _wait(start(c, cmd.argument))

@@ -168,7 +168,7 @@ class HttpService:
     @property
     def protocol_factory(self) -> Callable[[], asyncio.Protocol]:
         """aiohttp's connection factory, for :func:`~rtde_emu.server.base.listen`."""
-        return self._server  # type: ignore[return-value]
+        return self._server
 
     async def listen(self, host: str, port: int = CAMERA_PORT) -> asyncio.AbstractServer:
         """Bind ``host:port``; raises :class:`~rtde_emu.server.base.PortInUse` if taken."""
@@ -210,7 +210,7 @@ class HttpService:
             reply = handler(request)
             if asyncio.iscoroutine(reply):
                 reply = await reply
-            return reply  # type: ignore[no-any-return]
+            return reply
         except Exception as exc:  # noqa: BLE001 - a failed request answers 500, never hangs
             log.exception("http %s %s", request.method, request.path_qs)
             return _text(500, f"internal error: {exc!r}\n")
@@ -356,7 +356,7 @@ async def _ask_dashboard(host: str, port: int, command: str) -> str:
         writer.close()
 
 
-class _BadRequestsAtInfo(logging.LoggerAdapter):  # type: ignore[type-arg]
+class _BadRequestsAtInfo(logging.LoggerAdapter):
     """aiohttp logs a malformed request with a traceback at ERROR; it is the peer's error."""
 
     def exception(self, msg: object, *args: object, exc_info: Any = True, **kw: Any) -> None:

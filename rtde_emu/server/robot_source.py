@@ -53,7 +53,7 @@ class HubSource(RobotSource):
     async def qpos(self) -> bytes | None:
         # the last tick's qpos (the snapshot holds it): no round trip through the tick thread
         raw = self.hub.controller.snapshot().raw
-        return None if raw is None else raw.qpos  # type: ignore[no-any-return]
+        return None if raw is None else raw.qpos
 
     async def world(self) -> dict[str, Any]:
         fut = self.hub.controller.world_snapshot()

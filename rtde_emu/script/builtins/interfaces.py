@@ -184,7 +184,7 @@ def _register(v: object) -> int:
 
 def _read(name: str, conv: type) -> SyncImpl:
     def impl(api: RobotApi, a: Args) -> Value:
-        return conv(getattr(api, name)(_register(a[0])))  # type: ignore[no-any-return]
+        return conv(getattr(api, name)(_register(a[0])))
 
     return impl
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Generator, Mapping
-from typing import Any
+from typing import Any, cast
 
 from rtde_emu.script.api import RobotApi
 from rtde_emu.script.builtins._base import Args, Builtin, SyncImpl, int_in, option, params, text
@@ -99,7 +99,7 @@ def _get_status(api: RobotApi, a: Args) -> Value:
     value = api.modbus_get_signal_status(_signal_name(a[0]))
     if isinstance(value, list | tuple):
         return tuple(value)
-    return value  # type: ignore[no-any-return]
+    return cast(Value, value)  # a bool, an int or a list: what the signal holds
 
 
 def _word(v: object) -> int:
