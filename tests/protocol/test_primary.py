@@ -122,6 +122,30 @@ def test_ursim_first_state_decodes_into_its_13_sub_packages_and_reencodes_identi
     assert p.encode(msg) == URSIM_58_STATE
 
 
+def test_masterboard_data_with_the_euromap67_block_decodes_and_reencodes_identically() -> None:
+    # URSim's 75-byte MasterboardData with euromap67InterfaceInstalled (the int8 at payload
+    # offset 62) set to 1 and the block it announces behind it: uint32 inputs, uint32 outputs,
+    # float 24 V, float current; 91 bytes in all
+    (state,) = feed_whole(URSIM_58_STATE)
+    board = state.package(p.PackageType.MASTERBOARD_DATA)  # type: ignore[union-attr]
+    assert board is not None
+    payload = board.encode()[5:]
+    assert len(payload) == 70 and payload[62] == 0
+    block = struct.pack(">IIff", 0b101, 0b11, 24.0, 0.5)
+    sub = struct.pack(">iB", 91, 3) + payload[:62] + b"\x01" + block + payload[63:]
+    raw = struct.pack(">iB", 5 + len(sub), 16) + sub
+    for feed in (feed_whole, feed_bytewise):
+        (msg,) = feed(raw)
+        assert isinstance(msg, p.RobotStateMessage)
+        (mb,) = msg.packages
+        assert mb.extra == b"" and mb["euromap67InterfaceInstalled"] == 1
+        assert (mb["euromapInputBits"], mb["euromapOutputBits"]) == (0b101, 0b11)
+        assert (mb["euromapVoltage24V"], mb["euromapCurrent"]) == (24.0, 0.5)
+        assert mb["safetyMode"] == board["safetyMode"]
+        assert mb["reserved1"] == board["reserved1"]
+        assert p.encode(msg) == raw
+
+
 @pytest.mark.parametrize("feed", FEEDS)
 @pytest.mark.parametrize(
     ("raw", "expected"),
