@@ -1,0 +1,230 @@
+"""Client-side reader of the controller's 30001/30002 stream: bytes -> primary messages.
+
+The mirror of :func:`~rtde_emu.protocol.primary.messages.encode`: :class:`PrimaryParser` turns
+bytes (whole, byte by byte, with trailing bytes) back into the same frozen dataclasses. The
+server never parses this direction; tests, the fuzz harness and the test clients do.
+Incomplete input is ``NEED_DATA``; a size field below 5 or above :data:`MAX_PARSE`, or a
+message shorter than its fixed fields, is a fatal
+:class:`~rtde_emu.protocol.errors.ProtocolError`.
+"""
+
+from __future__ import annotations
+
+import enum
+import struct
+from dataclasses import dataclass, field
+
+from rtde_emu.protocol._buffer import ReceiveBuffer
+from rtde_emu.protocol.errors import ProtocolError
+from rtde_emu.protocol.primary.messages import (
+    ErrorCodeMessage,
+    KeyMessage,
+    PopupMessage,
+    PrimaryMessage,
+    RobotStateMessage,
+    RuntimeExceptionMessage,
+    SafetyModeMessage,
+    SubPackage,
+    TextMessage,
+    UnknownMessage,
+    UnknownRobotMessage,
+    VersionMessage,
+)
+from rtde_emu.protocol.primary.wire import (
+    ERROR_CODE_HEAD,
+    HEADER,
+    KEY_HEAD,
+    LAYOUTS,
+    MASTERBOARD_EUROMAP,
+    POPUP_HEAD,
+    ROBOT_MESSAGE_HEADER,
+    RUNTIME_EXCEPTION_HEAD,
+    SAFETY_MODE_HEAD,
+    VARIANTS,
+    VERSION_NUMBERS,
+    MessageType,
+    PackageType,
+    RobotMessageType,
+)
+
+__all__ = ["MAX_PARSE", "NEED_DATA", "PrimaryParser", "Signal", "decode_all"]
+
+MAX_PARSE = 1 << 16
+"""Largest message size the parser accepts before it calls the stream corrupt."""
+
+
+class Signal(enum.Enum):
+    NEED_DATA = enum.auto()
+
+
+NEED_DATA = Signal.NEED_DATA
+
+
+def _text(raw: bytes) -> str:
+    return raw.decode("utf-8", "replace")
+
+
+def _decode_packages(body: bytes) -> tuple[SubPackage, ...]:
+    out: list[SubPackage] = []
+    pos = 0
+    while pos < len(body):
+        if len(body) - pos < HEADER.size:
+            raise ProtocolError("truncated sub-package header in ROBOT_STATE", fatal=True)
+        size, ptype = HEADER.unpack_from(body, pos)
+        if size < HEADER.size or pos + size > len(body):
+            raise ProtocolError(f"sub-package {ptype} claims {size} bytes", fatal=True)
+        payload = body[pos + HEADER.size : pos + size]
+        pos += size
+        lay = LAYOUTS.get(ptype)
+        variant = 0
+        if (ptype, size) in VARIANTS:
+            lay, variant = VARIANTS[(ptype, size)], size
+        elif ptype == PackageType.MASTERBOARD_DATA and len(payload) > 62 and payload[62] == 1:
+            lay = MASTERBOARD_EUROMAP
+        if lay is None:
+            out.append(SubPackage(type=ptype, extra=payload))
+            continue
+        if len(payload) < lay.struct.size:
+            raise ProtocolError(
+                f"sub-package {ptype} is {len(payload)} bytes, needs {lay.struct.size}", fatal=True
+            )
+        values = lay.struct.unpack_from(payload)
+        out.append(
+            SubPackage(type=ptype, values=values, extra=payload[lay.struct.size :], variant=variant)
+        )
+    return tuple(out)
+
+
+def _need(payload: bytes, n: int, what: str) -> None:
+    if len(payload) < n:
+        raise ProtocolError(f"{what} message too short ({len(payload)} bytes)", fatal=True)
+
+
+def _decode_robot_message(body: bytes) -> PrimaryMessage:
+    _need(body, ROBOT_MESSAGE_HEADER.size, "robot")
+    ts, source, rtype = ROBOT_MESSAGE_HEADER.unpack_from(body)
+    p = body[ROBOT_MESSAGE_HEADER.size :]
+    rtype &= 0xFF
+    common = {"timestamp": ts, "source": source}
+    if rtype == RobotMessageType.VERSION:
+        _need(p, 1, "version")
+        n = struct.unpack_from(">b", p)[0]
+        _need(p, 1 + n + VERSION_NUMBERS.size, "version")
+        major, minor, bugfix, build = VERSION_NUMBERS.unpack_from(p, 1 + n)
+        return VersionMessage(
+            **common,
+            project_name=_text(p[1 : 1 + n]),
+            major=major,
+            minor=minor,
+            bugfix=bugfix,
+            build=build,
+            build_date=_text(p[1 + n + VERSION_NUMBERS.size :]),
+        )
+    if rtype == RobotMessageType.TEXT:
+        return TextMessage(**common, text=_text(p))
+    if rtype == RobotMessageType.RUNTIME_EXCEPTION:
+        _need(p, RUNTIME_EXCEPTION_HEAD.size, "runtime exception")
+        line, column = RUNTIME_EXCEPTION_HEAD.unpack_from(p)
+        return RuntimeExceptionMessage(
+            **common,
+            line=line,
+            column=column,
+            text=_text(p[RUNTIME_EXCEPTION_HEAD.size :]),
+        )
+    if rtype == RobotMessageType.KEY:
+        _need(p, KEY_HEAD.size, "key")
+        code, arg, n = KEY_HEAD.unpack_from(p)
+        _need(p, KEY_HEAD.size + n, "key")
+        return KeyMessage(
+            **common,
+            code=code,
+            argument=arg,
+            title=_text(p[KEY_HEAD.size : KEY_HEAD.size + n]),
+            text=_text(p[KEY_HEAD.size + n :]),
+        )
+    if rtype == RobotMessageType.SAFETY_MODE:
+        _need(p, SAFETY_MODE_HEAD.size, "safety mode")
+        code, arg, mode, dtype, data = SAFETY_MODE_HEAD.unpack_from(p)
+        return SafetyModeMessage(
+            **common,
+            code=code,
+            argument=arg,
+            safety_mode=mode,
+            report_data_type=dtype,
+            report_data=data,
+        )
+    if rtype == RobotMessageType.POPUP:
+        _need(p, POPUP_HEAD.size, "popup")
+        rid, rtyp, warning, error, blocking, n = POPUP_HEAD.unpack_from(p)
+        _need(p, POPUP_HEAD.size + n, "popup")
+        return PopupMessage(
+            **common,
+            request_id=rid,
+            requested_type=rtyp,
+            warning=warning,
+            error=error,
+            blocking=blocking,
+            title=_text(p[POPUP_HEAD.size : POPUP_HEAD.size + n]),
+            text=_text(p[POPUP_HEAD.size + n :]),
+        )
+    if rtype == RobotMessageType.ROBOT_COMM:
+        _need(p, ERROR_CODE_HEAD.size, "error code")
+        code, arg, level, dtype, data = ERROR_CODE_HEAD.unpack_from(p)
+        return ErrorCodeMessage(
+            **common,
+            code=code,
+            argument=arg,
+            report_level=level,
+            data_type=dtype,
+            data=data,
+            text=_text(p[ERROR_CODE_HEAD.size :]),
+        )
+    return UnknownRobotMessage(**common, robot_message_type=rtype, payload=p)
+
+
+@dataclass
+class PrimaryParser:
+    """Sans-IO reader of the controller's side of 30001/30002 (used by tests and tools).
+
+    Feed bytes with :meth:`receive_data`; :meth:`next_event` returns one message or
+    ``NEED_DATA``.
+    """
+
+    _buffer: ReceiveBuffer = field(default_factory=lambda: ReceiveBuffer(MAX_PARSE * 4))
+
+    def receive_data(self, data: bytes) -> None:
+        self._buffer.feed(data)
+
+    def next_event(self) -> PrimaryMessage | Signal:
+        """The next whole message, or ``NEED_DATA``.
+
+        Raises:
+            ProtocolError: (fatal) for an impossible size field or a malformed message.
+        """
+        head = self._buffer.peek(HEADER.size)
+        if head is None:
+            return NEED_DATA
+        size, mtype = HEADER.unpack(head)
+        if size < HEADER.size or size > MAX_PARSE:
+            raise ProtocolError(f"primary message size {size} out of range", fatal=True)
+        raw = self._buffer.consume(size)
+        if raw is None:
+            return NEED_DATA
+        body = bytes(raw[HEADER.size :])
+        if mtype == MessageType.ROBOT_STATE:
+            return RobotStateMessage(packages=_decode_packages(body))
+        if mtype == MessageType.ROBOT_MESSAGE:
+            return _decode_robot_message(body)
+        return UnknownMessage(message_type=mtype, payload=body)
+
+
+def decode_all(data: bytes) -> list[PrimaryMessage]:
+    """Every whole message in ``data`` (a trailing partial message is ignored)."""
+    parser = PrimaryParser()
+    parser.receive_data(data)
+    out: list[PrimaryMessage] = []
+    while True:
+        ev = parser.next_event()
+        if ev is NEED_DATA:
+            return out
+        out.append(ev)
