@@ -13,15 +13,18 @@ from dataclasses import dataclass
 
 from rtde_emu.protocol.primary.wire import (
     ERROR_CODE_HEAD,
+    EUROMAP_FLAG,
     HEADER,
     KEY_HEAD,
     LAYOUTS,
     MASTERBOARD_EUROMAP,
+    MAX_TITLE,
     POPUP_HEAD,
     ROBOT_MESSAGE_HEADER,
     RUNTIME_EXCEPTION_HEAD,
     SAFETY_MODE_HEAD,
     VARIANTS,
+    VERSION_NAME_SIZE,
     VERSION_NUMBERS,
     MessageSource,
     MessageType,
@@ -80,10 +83,8 @@ class SubPackage:
     def layout(self) -> PackageLayout | None:
         if self.variant:
             return VARIANTS[(self.type, self.variant)]
-        if self.type == PackageType.MASTERBOARD_DATA and self.values and self.values[16]:
+        if self.type == PackageType.MASTERBOARD_DATA and self.values and self.values[EUROMAP_FLAG]:
             return MASTERBOARD_EUROMAP
-        if not self.values and self.type not in LAYOUTS:
-            return None
         return LAYOUTS.get(self.type)
 
     def __getitem__(self, name: str) -> float | int | bool:
@@ -99,7 +100,7 @@ class SubPackage:
     def encode(self) -> bytes:
         lay = self.layout
         body = (lay.struct.pack(*self.values) if lay is not None else b"") + self.extra
-        return HEADER.pack(HEADER.size + len(body), self.type) + body
+        return _frame(self.type, body)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -153,6 +154,11 @@ class RuntimeExceptionMessage:
     text: str = ""
 
 
+def _check_title(title: str, what: str) -> None:
+    if len(title.encode()) > MAX_TITLE:
+        raise ValueError(f"{what} title longer than {MAX_TITLE} bytes")
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class KeyMessage:
     """robotMessageType 7: ``int32 code, int32 argument, uint8 titleSize, title, text``."""
@@ -165,8 +171,7 @@ class KeyMessage:
     text: str = ""
 
     def __post_init__(self) -> None:
-        if len(self.title.encode()) > 255:
-            raise ValueError("key message title longer than 255 bytes")
+        _check_title(self.title, "key message")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -199,8 +204,7 @@ class PopupMessage:
     text: str = ""
 
     def __post_init__(self) -> None:
-        if len(self.title.encode()) > 255:
-            raise ValueError("popup title longer than 255 bytes")
+        _check_title(self.title, "popup")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -236,9 +240,8 @@ class UnknownMessage:
     payload: bytes = b""
 
 
-PrimaryMessage = (
-    RobotStateMessage
-    | VersionMessage
+_RobotMessage = (
+    VersionMessage
     | TextMessage
     | RuntimeExceptionMessage
     | KeyMessage
@@ -246,8 +249,9 @@ PrimaryMessage = (
     | PopupMessage
     | ErrorCodeMessage
     | UnknownRobotMessage
-    | UnknownMessage
 )
+"""The ROBOT_MESSAGE sub-types (each with a timestamp and a source)."""
+PrimaryMessage = RobotStateMessage | _RobotMessage | UnknownMessage
 
 
 def encode_text(text: str) -> bytes:
@@ -256,12 +260,19 @@ def encode_text(text: str) -> bytes:
 
 
 def _frame(mtype: int, body: bytes) -> bytes:
+    """``body`` behind its 5-byte header (a message's or a sub-package's)."""
     return HEADER.pack(HEADER.size + len(body), mtype) + body
 
 
-def _robot_message(msg: PrimaryMessage, rtype: int, payload: bytes) -> bytes:
-    head = ROBOT_MESSAGE_HEADER.pack(msg.timestamp, msg.source, rtype)  # type: ignore[union-attr]
+def _robot_message(msg: _RobotMessage, rtype: int, payload: bytes) -> bytes:
+    head = ROBOT_MESSAGE_HEADER.pack(msg.timestamp, msg.source, rtype)
     return _frame(MessageType.ROBOT_MESSAGE, head + payload)
+
+
+def _titled(head: struct.Struct, values: tuple[int, ...], title: str, text: str) -> bytes:
+    """``head`` packed with ``values`` and the title's size, then the title and the text."""
+    raw = encode_text(title)
+    return head.pack(*values, len(raw)) + raw + encode_text(text)
 
 
 def encode(msg: PrimaryMessage) -> bytes:
@@ -271,7 +282,7 @@ def encode(msg: PrimaryMessage) -> bytes:
     if isinstance(msg, VersionMessage):
         name = encode_text(msg.project_name)
         payload = (
-            struct.pack(">b", len(name))
+            VERSION_NAME_SIZE.pack(len(name))
             + name
             + VERSION_NUMBERS.pack(msg.major, msg.minor, msg.bugfix, msg.build)
             + encode_text(msg.build_date)
@@ -283,8 +294,7 @@ def encode(msg: PrimaryMessage) -> bytes:
         payload = RUNTIME_EXCEPTION_HEAD.pack(msg.line, msg.column) + encode_text(msg.text)
         return _robot_message(msg, RobotMessageType.RUNTIME_EXCEPTION, payload)
     if isinstance(msg, KeyMessage):
-        title = encode_text(msg.title)
-        payload = KEY_HEAD.pack(msg.code, msg.argument, len(title)) + title + encode_text(msg.text)
+        payload = _titled(KEY_HEAD, (msg.code, msg.argument), msg.title, msg.text)
         return _robot_message(msg, RobotMessageType.KEY, payload)
     if isinstance(msg, SafetyModeMessage):
         payload = SAFETY_MODE_HEAD.pack(
@@ -292,14 +302,8 @@ def encode(msg: PrimaryMessage) -> bytes:
         )
         return _robot_message(msg, RobotMessageType.SAFETY_MODE, payload)
     if isinstance(msg, PopupMessage):
-        title = encode_text(msg.title)
-        payload = (
-            POPUP_HEAD.pack(
-                msg.request_id, msg.requested_type, msg.warning, msg.error, msg.blocking, len(title)
-            )
-            + title
-            + encode_text(msg.text)
-        )
+        flags = (msg.request_id, msg.requested_type, msg.warning, msg.error, msg.blocking)
+        payload = _titled(POPUP_HEAD, flags, msg.title, msg.text)
         return _robot_message(msg, RobotMessageType.POPUP, payload)
     if isinstance(msg, ErrorCodeMessage):
         payload = ERROR_CODE_HEAD.pack(

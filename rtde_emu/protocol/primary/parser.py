@@ -13,6 +13,7 @@ from __future__ import annotations
 import enum
 import struct
 from dataclasses import dataclass, field
+from typing import Any
 
 from rtde_emu.protocol._buffer import ReceiveBuffer
 from rtde_emu.protocol.errors import ProtocolError
@@ -32,6 +33,7 @@ from rtde_emu.protocol.primary.messages import (
 )
 from rtde_emu.protocol.primary.wire import (
     ERROR_CODE_HEAD,
+    EUROMAP_FLAG_OFFSET,
     HEADER,
     KEY_HEAD,
     LAYOUTS,
@@ -41,6 +43,7 @@ from rtde_emu.protocol.primary.wire import (
     RUNTIME_EXCEPTION_HEAD,
     SAFETY_MODE_HEAD,
     VARIANTS,
+    VERSION_NAME_SIZE,
     VERSION_NUMBERS,
     MessageType,
     PackageType,
@@ -79,7 +82,11 @@ def _decode_packages(body: bytes) -> tuple[SubPackage, ...]:
         variant = 0
         if (ptype, size) in VARIANTS:
             lay, variant = VARIANTS[(ptype, size)], size
-        elif ptype == PackageType.MASTERBOARD_DATA and len(payload) > 62 and payload[62] == 1:
+        elif (
+            ptype == PackageType.MASTERBOARD_DATA
+            and len(payload) > EUROMAP_FLAG_OFFSET
+            and payload[EUROMAP_FLAG_OFFSET] == 1
+        ):
             lay = MASTERBOARD_EUROMAP
         if lay is None:
             out.append(SubPackage(type=ptype, extra=payload))
@@ -100,31 +107,43 @@ def _need(payload: bytes, n: int, what: str) -> None:
         raise ProtocolError(f"{what} message too short ({len(payload)} bytes)", fatal=True)
 
 
+def _head(payload: bytes, head: struct.Struct, what: str) -> tuple[Any, ...]:
+    """The fixed fields at the start of a robot message's payload."""
+    _need(payload, head.size, what)
+    return head.unpack_from(payload)
+
+
+def _titled(payload: bytes, head: struct.Struct, what: str) -> tuple[tuple[Any, ...], str, str]:
+    """``head``'s fields but the last (the title's size), the title and the text after it."""
+    *values, n = _head(payload, head, what)
+    _need(payload, head.size + n, what)
+    title = _text(payload[head.size : head.size + n])
+    return tuple(values), title, _text(payload[head.size + n :])
+
+
 def _decode_robot_message(body: bytes) -> PrimaryMessage:
-    _need(body, ROBOT_MESSAGE_HEADER.size, "robot")
-    ts, source, rtype = ROBOT_MESSAGE_HEADER.unpack_from(body)
+    ts, source, rtype = _head(body, ROBOT_MESSAGE_HEADER, "robot")
     p = body[ROBOT_MESSAGE_HEADER.size :]
     rtype &= 0xFF
     common = {"timestamp": ts, "source": source}
     if rtype == RobotMessageType.VERSION:
-        _need(p, 1, "version")
-        n = struct.unpack_from(">b", p)[0]
-        _need(p, 1 + n + VERSION_NUMBERS.size, "version")
-        major, minor, bugfix, build = VERSION_NUMBERS.unpack_from(p, 1 + n)
+        (n,) = _head(p, VERSION_NAME_SIZE, "version")
+        numbers = VERSION_NAME_SIZE.size + n
+        _need(p, numbers + VERSION_NUMBERS.size, "version")
+        major, minor, bugfix, build = VERSION_NUMBERS.unpack_from(p, numbers)
         return VersionMessage(
             **common,
-            project_name=_text(p[1 : 1 + n]),
+            project_name=_text(p[VERSION_NAME_SIZE.size : numbers]),
             major=major,
             minor=minor,
             bugfix=bugfix,
             build=build,
-            build_date=_text(p[1 + n + VERSION_NUMBERS.size :]),
+            build_date=_text(p[numbers + VERSION_NUMBERS.size :]),
         )
     if rtype == RobotMessageType.TEXT:
         return TextMessage(**common, text=_text(p))
     if rtype == RobotMessageType.RUNTIME_EXCEPTION:
-        _need(p, RUNTIME_EXCEPTION_HEAD.size, "runtime exception")
-        line, column = RUNTIME_EXCEPTION_HEAD.unpack_from(p)
+        line, column = _head(p, RUNTIME_EXCEPTION_HEAD, "runtime exception")
         return RuntimeExceptionMessage(
             **common,
             line=line,
@@ -132,19 +151,10 @@ def _decode_robot_message(body: bytes) -> PrimaryMessage:
             text=_text(p[RUNTIME_EXCEPTION_HEAD.size :]),
         )
     if rtype == RobotMessageType.KEY:
-        _need(p, KEY_HEAD.size, "key")
-        code, arg, n = KEY_HEAD.unpack_from(p)
-        _need(p, KEY_HEAD.size + n, "key")
-        return KeyMessage(
-            **common,
-            code=code,
-            argument=arg,
-            title=_text(p[KEY_HEAD.size : KEY_HEAD.size + n]),
-            text=_text(p[KEY_HEAD.size + n :]),
-        )
+        (code, arg), title, text = _titled(p, KEY_HEAD, "key")
+        return KeyMessage(**common, code=code, argument=arg, title=title, text=text)
     if rtype == RobotMessageType.SAFETY_MODE:
-        _need(p, SAFETY_MODE_HEAD.size, "safety mode")
-        code, arg, mode, dtype, data = SAFETY_MODE_HEAD.unpack_from(p)
+        code, arg, mode, dtype, data = _head(p, SAFETY_MODE_HEAD, "safety mode")
         return SafetyModeMessage(
             **common,
             code=code,
@@ -154,9 +164,7 @@ def _decode_robot_message(body: bytes) -> PrimaryMessage:
             report_data=data,
         )
     if rtype == RobotMessageType.POPUP:
-        _need(p, POPUP_HEAD.size, "popup")
-        rid, rtyp, warning, error, blocking, n = POPUP_HEAD.unpack_from(p)
-        _need(p, POPUP_HEAD.size + n, "popup")
+        (rid, rtyp, warning, error, blocking), title, text = _titled(p, POPUP_HEAD, "popup")
         return PopupMessage(
             **common,
             request_id=rid,
@@ -164,12 +172,11 @@ def _decode_robot_message(body: bytes) -> PrimaryMessage:
             warning=warning,
             error=error,
             blocking=blocking,
-            title=_text(p[POPUP_HEAD.size : POPUP_HEAD.size + n]),
-            text=_text(p[POPUP_HEAD.size + n :]),
+            title=title,
+            text=text,
         )
     if rtype == RobotMessageType.ROBOT_COMM:
-        _need(p, ERROR_CODE_HEAD.size, "error code")
-        code, arg, level, dtype, data = ERROR_CODE_HEAD.unpack_from(p)
+        code, arg, level, dtype, data = _head(p, ERROR_CODE_HEAD, "error code")
         return ErrorCodeMessage(
             **common,
             code=code,

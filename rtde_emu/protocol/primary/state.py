@@ -27,7 +27,7 @@ from rtde_emu.protocol.primary.messages import (
     encode,
     encode_text,
 )
-from rtde_emu.protocol.primary.wire import MAX_MESSAGE, PACKAGE_SIZES, PackageType
+from rtde_emu.protocol.primary.wire import MAX_MESSAGE, MAX_TITLE, PACKAGE_SIZES, PackageType
 from rtde_emu.state import (
     SOFTWARE_VERSION,
     MessageKind,
@@ -47,6 +47,7 @@ __all__ = [
 ]
 
 _STATIC = (PackageType.KINEMATICS_INFO, PackageType.CONFIGURATION_DATA)
+"""Sent in the first state message of a connection only."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -294,8 +295,8 @@ def from_robot_message(m: RobotMessage) -> PrimaryMessage:
             timestamp=ts,
             code=m.code,
             argument=m.argument,
-            title=_fit(m.title, 255),
-            text=_fit(m.text, budget - 255),
+            title=_fit(m.title, MAX_TITLE),
+            text=_fit(m.text, budget - MAX_TITLE),
         )
     if m.kind is MessageKind.SAFETY:
         return SafetyModeMessage(
@@ -306,8 +307,8 @@ def from_robot_message(m: RobotMessage) -> PrimaryMessage:
             timestamp=ts,
             warning=m.level == 2,
             error=m.level >= 3,
-            title=_fit(m.title, 255),
-            text=_fit(m.text, budget - 255),
+            title=_fit(m.title, MAX_TITLE),
+            text=_fit(m.text, budget - MAX_TITLE),
         )
     return ErrorCodeMessage(
         timestamp=ts,

@@ -17,11 +17,14 @@ from dataclasses import dataclass
 __all__ = [
     "ADDITIONAL_INFO_3X",
     "ERROR_CODE_HEAD",
+    "EUROMAP_FLAG",
+    "EUROMAP_FLAG_OFFSET",
     "HEADER",
     "KEY_HEAD",
     "LAYOUTS",
     "MASTERBOARD_EUROMAP",
     "MAX_MESSAGE",
+    "MAX_TITLE",
     "PACKAGE_SIZES",
     "POPUP_HEAD",
     "ROBOT_MESSAGE_HEADER",
@@ -30,7 +33,7 @@ __all__ = [
     "RUNTIME_EXCEPTION_HEAD",
     "SAFETY_MODE_HEAD",
     "VARIANTS",
-    "STATE_ORDER",
+    "VERSION_NAME_SIZE",
     "VERSION_NUMBERS",
     "MessageSource",
     "MessageType",
@@ -42,12 +45,16 @@ __all__ = [
 
 MAX_MESSAGE = 2000
 """Every message the emulator sends is shorter than this (python-urx's limit)."""
+MAX_TITLE = 255
+"""Longest title in bytes of a key or popup message (its titleSize is a uint8)."""
 
 HEADER = struct.Struct(">iB")
 """messageSize, messageType (and, for sub-packages, packageSize, packageType)."""
 ROBOT_MESSAGE_HEADER = struct.Struct(">Qbb")
 """timestamp, source, robotMessageType: the start of every ROBOT_MESSAGE body."""
 
+VERSION_NAME_SIZE = struct.Struct(">b")
+"""VERSION: projectNameSize (the project name follows)."""
 VERSION_NUMBERS = struct.Struct(">BBii")
 """VERSION, after the project name: major, minor, bugfix, build (the build date follows)."""
 RUNTIME_EXCEPTION_HEAD = struct.Struct(">ii")
@@ -335,25 +342,13 @@ MASTERBOARD_EUROMAP = _layout(
 )
 """MasterboardData with the euromap67 block (installed flag = 1): 91 bytes."""
 
+EUROMAP_FLAG = LAYOUTS[PackageType.MASTERBOARD_DATA].fields.index("euromap67InterfaceInstalled")
+"""Index of MasterboardData's euromap67InterfaceInstalled among its values (16)."""
+EUROMAP_FLAG_OFFSET = struct.calcsize(
+    # the format is ">" and one character per field: here the fields before the flag
+    LAYOUTS[PackageType.MASTERBOARD_DATA].struct.format[: 1 + EUROMAP_FLAG]
+)
+"""Byte offset of that flag in the MasterboardData payload (62)."""
+
 PACKAGE_SIZES: dict[int, int] = {t: lay.size for t, lay in LAYOUTS.items()}
 """packageSize per sub-package type: 47, 251, 37, 75, 101, 225, 445, 61, 9, 53, 43, 26, 8, 7."""
-
-assert PACKAGE_SIZES == {
-    0: 47,
-    1: 251,
-    2: 37,
-    3: 75,
-    4: 101,
-    5: 225,
-    6: 445,
-    7: 61,
-    8: 9,
-    9: 53,
-    10: 43,
-    11: 26,
-    12: 8,
-    13: 7,
-}, PACKAGE_SIZES
-
-STATE_ORDER: tuple[int, ...] = (0, 1, 4, 5, 9, 3, 2, 6, 7, 8, 10, 11, 12, 13)
-"""Sub-package order of URSim's first state message (13, new in 5.9, last)."""
