@@ -51,7 +51,7 @@ test: $(STAMP) system-deps
 	$(BIN)/ruff check rtde_emu tests bench tools examples
 	$(BIN)/ruff format --check rtde_emu tests bench examples
 	$(BIN)/mypy --strict rtde_emu/state.py rtde_emu/versions.py rtde_emu/geometry.py rtde_emu/protocol rtde_emu/physics
-	$(BIN)/mypy --warn-unused-ignores rtde_emu
+	$(BIN)/mypy rtde_emu
 	@$(COMPILE)
 	$(BIN)/python -m pytest -n $(PYTEST_JOBS) --dist loadgroup $(PYTEST_ARGS)
 

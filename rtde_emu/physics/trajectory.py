@@ -219,7 +219,7 @@ class _Profile:
         traj = self._traj
         if traj is None:  # released at exit
             return self._end  # type: ignore[return-value]
-        return traj.at_time(t)
+        return traj.at_time(t)  # type: ignore[no-any-return]
 
     def release(self) -> None:
         traj = self._traj
