@@ -255,7 +255,7 @@ class ForceControl:
         contacts = np.array(plant.tcp_wrench(), dtype=float)
         push = getattr(plant, "push", None)
         if push is not None:
-            contacts -= plant._to_base(push)  # type: ignore[attr-defined]
+            contacts -= plant.to_base(push)  # type: ignore[attr-defined]
         _m, _com, _g, p_site, fl = plant.tool_gravity()  # type: ignore[attr-defined]
         p_user = fl[:3, :3] @ np.asarray(c._tcp[:3], dtype=float) + fl[:3, 3]
         contacts[3:] += np.cross(p_site - p_user, contacts[:3])

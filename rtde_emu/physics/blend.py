@@ -55,21 +55,10 @@ from rtde_emu.physics.kinematics import (
     pose_to_matrix,
 )
 from rtde_emu.physics.robots import RobotModel
-from rtde_emu.physics.trajectory import (
-    JOINT_JUMP_FACTOR,
-    TICK,
-    JointMotion,
-    LinearMotion,
-    Motion,
-    MotionError,
-    Setpoint,
-    Vec,
-    jump_error,
-    plan_movej,
-    plan_movel,
-    plan_stop,
-    plan_stopl,
-)
+from rtde_emu.physics.trajectory.limits import jump_error, jumping_joint
+from rtde_emu.physics.trajectory.motion import TICK, Motion, MotionError, Setpoint, Vec
+from rtde_emu.physics.trajectory.planned import JointMotion, LinearMotion
+from rtde_emu.physics.trajectory.planners import plan_movej, plan_movel, plan_stop, plan_stopl
 
 MOVE_KINDS = ("movej", "movel", "movep")
 LINEAR_KINDS = ("movel", "movep")
@@ -358,10 +347,10 @@ class SequenceMotion:
             raise MotionError(
                 f"{pk.kind}: Inverse kinematics failed in the blend, the pose is not reachable"
             )
-        jump = np.abs(q - self._q)
-        if np.any(jump > JOINT_JUMP_FACTOR * self._qd_max * dt + 1e-9):
-            j = int(np.argmax(jump / self._qd_max))
-            raise jump_error(self._model, pk.kind, j, float(jump[j]), q, "in the blend")
+        j = jumping_joint(self._q, q, self._qd_max, dt)
+        if j is not None:
+            jump = float(abs(q[j] - self._q[j]))
+            raise jump_error(self._model, pk.kind, j, jump, q, "in the blend")
         ta, tb = mi.tcp_twist_at(ti), mk.tcp_twist_at(tk)
         twist = np.concatenate([ta[:3] + tb[:3], rel @ ta[3:] + tb[3:]])
         try:
@@ -404,9 +393,8 @@ def _plan_piece(model: RobotModel, q: Vec, spec: MoveSpec, tcp_t: tuple[float, .
         q_end = np.asarray(goal, dtype=np.float64)
     else:
         pose = spec.target if spec.is_pose else fk_tcp(model, spec.target, tcp_t)
-        lin = plan_movel(model, q, pose, spec.a, spec.v, spec.t, tcp_t, what=spec.kind)
-        motion = lin
-        q_end = lin.sample(lin.duration)[0] if lin._q_end is None else lin._q_end.copy()
+        motion = plan_movel(model, q, pose, spec.a, spec.v, spec.t, tcp_t, what=spec.kind)
+        q_end = motion.q_target
     p_end = fk_flange(model, q_end) @ tcp_m
     return _Piece(spec.kind, motion, 0.0, q.copy(), q_end, p_end)
 

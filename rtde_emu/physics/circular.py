@@ -45,16 +45,10 @@ from rtde_emu.physics.kinematics import (
     rotvec_to_matrix,
 )
 from rtde_emu.physics.robots import RobotModel
-from rtde_emu.physics.trajectory import (
-    JointSpeedError,
-    LinearMotion,
-    MotionError,
-    Vec,
-    _check_positive,
-    _linear_limits,
-    _move_segment,
-    _path_check,
-)
+from rtde_emu.physics.trajectory.motion import JointSpeedError, MotionError, Vec, check_positive
+from rtde_emu.physics.trajectory.planned import LinearMotion
+from rtde_emu.physics.trajectory.planners import SLOWING_ROUNDS, linear_limits
+from rtde_emu.physics.trajectory.profiles import move_segment
 
 # Below this (sine of the angle at the start between the chords) the points count as collinear.
 _MIN_SINE = 1e-6
@@ -97,21 +91,23 @@ class ArcMotion(LinearMotion):
         return self._phi
 
     def pose_matrix(self, s: float) -> NDArray[np.float64]:
-        lam = s / self._len if self._len > 0.0 else 0.0
+        length = self.length
+        lam = s / length if length > 0.0 else 0.0
         ang = self._phi * lam
         t = np.eye(4)
-        t[:3, :3] = rotvec_to_matrix(self._w * lam) @ self._r0
+        t[:3, :3] = rotvec_to_matrix(self._w * lam) @ self.start_rotation
         t[:3, 3] = self.center + self.radius * (math.cos(ang) * self._e1 + math.sin(ang) * self._e2)
         return t
 
     def unit_twist(self, s: float) -> Vec:
-        if self._len <= 0.0:
+        length = self.length
+        if length <= 0.0:
             return np.zeros(6)
-        lam = s / self._len
+        lam = s / length
         ang = self._phi * lam
-        k = self._phi / self._len
+        k = self._phi / length
         v = self.radius * k * (-math.sin(ang) * self._e1 + math.cos(ang) * self._e2)
-        return np.concatenate([v, self._w / self._len])
+        return np.concatenate([v, self._w / length])
 
 
 def circle_through(p0: Vec, p1: Vec, p2: Vec) -> tuple[Vec, float, Vec, Vec, Vec, float, float]:
@@ -165,7 +161,7 @@ def plan_movec(
     the joints is slowed until they can make it.
     """
     del r
-    _check_positive("movec", a=a, v=v)
+    check_positive("movec", a=a, v=v)
     if mode not in MOVEC_MODES:
         raise ValueError(f"movec: mode must be 0 (unconstrained) or 1 (fixed), got {mode}")
     q0 = np.asarray(q_start, dtype=np.float64).copy()
@@ -179,22 +175,22 @@ def plan_movec(
     arc = rho * phi2
     if mode == 0:
         w = np.array(matrix_to_rotvec(t2[:3, :3] @ t0[:3, :3].T))
-        length, v_p, a_p, unit = _linear_limits(arc, float(np.linalg.norm(w)), a, v)
+        length, v_p, a_p, unit = linear_limits(arc, float(np.linalg.norm(w)), a, v)
     else:
         w = n * phi2
         length, v_p, a_p, unit = arc, v, a, 1.0
     nsamp = int(min(96, max(12, math.ceil(arc / 0.01 + phi2 / 0.1))))
     # an arc too fast for the joints is slowed along its path until they can make it, as for
-    # movel (the controller's trajectory limiter; trajectory.py's module docstring)
-    for _ in range(4):
-        seg = _move_segment(0.0, 0.0, 0.0, length, v_p, a_p, 0.0, "movec")
+    # movel (the controller's trajectory limiter; trajectory.limits' module docstring)
+    for _ in range(SLOWING_ROUNDS):
+        seg = move_segment(0.0, 0.0, 0.0, length, v_p, a_p, 0.0, "movec")
         motion = ArcMotion(
             center=center, rho=rho, e1=e1, e2=e2, phi=phi2, w=w,
             model=model, q_start=q0, t_start=t0, dp=np.zeros(3), dw=np.zeros(3), length=length,
             segment=seg, tcp=tcp, unit_accel=unit, q_end=None,
         )  # fmt: skip
         try:
-            motion._q_end = _path_check(model, motion, q0, nsamp, v_p, a_p)
+            motion.check_path(nsamp, v_p, a_p)
             return motion
         except JointSpeedError as exc:
             k = exc.ratio * 1.02

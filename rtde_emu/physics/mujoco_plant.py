@@ -733,7 +733,7 @@ class MujocoPlant:
         rows = [i for i, (g1, g2) in enumerate(pairs) if tool[g1] != tool[g2]]
         if not rows:
             # no contact between the tool and anything else: the push only (zero in any frame)
-            return self._to_base(out) if pushed else out
+            return self.to_base(out) if pushed else out
         # the tool's contacts: one mj_contactForce each, the rest in floats (a numpy call on
         # these few-row arrays costs more than the arithmetic; this runs every tick of a press)
         tcx, tcy, tcz = d.site_xpos[self._site_tcp].tolist()
@@ -758,9 +758,10 @@ class MujocoPlant:
             my_s += sign * (f3 * n1 + f4 * u1 + f5 * w1) + rz * fx - rx * fz
             mz_s += sign * (f3 * n2 + f4 * u2 + f5 * w2) + rx * fy - ry * fx
         out += (fx_s, fy_s, fz_s, mx_s, my_s, mz_s)
-        return self._to_base(out)
+        return self.to_base(out)
 
-    def _to_base(self, w: Vector) -> Vector:
+    def to_base(self, w: Vector) -> Vector:
+        """A wrench ``(F, T)`` in the world frame (as :attr:`push` holds it) in the base frame."""
         if self._base_is_world:
             return w.copy()
         r = self._d.site_xmat[self._site_base].reshape(3, 3)  # world -> base: r.T

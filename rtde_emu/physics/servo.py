@@ -54,7 +54,7 @@ from rtde_emu.physics.kinematics import (
     rotvec_to_matrix,
 )
 from rtde_emu.physics.robots import UR3E, RobotModel
-from rtde_emu.physics.trajectory import TICK, MotionError, Setpoint
+from rtde_emu.physics.trajectory.motion import TICK, MotionError, Setpoint
 
 Vec = NDArray[np.float64]
 

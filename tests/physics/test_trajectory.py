@@ -303,7 +303,7 @@ def test_movel_jump_while_moving_raises_and_keeps_the_last_good_setpoint() -> No
         model=UR3E, q_start=qa, t_start=t_start, dp=t_goal[:3, 3] - t_start[:3, 3],
         dw=np.array(matrix_to_rotvec(t_goal[:3, :3] @ t_start[:3, :3].T)),
         length=float(np.linalg.norm(t_goal[:3, 3] - t_start[:3, 3])),
-        segment=safe._seg, tcp=(0, 0, 0, 0, 0, 0), unit_accel=1.0, q_end=None,
+        segment=safe.segment, tcp=(0, 0, 0, 0, 0, 0), unit_accel=1.0, q_end=None,
     )  # fmt: skip
     last = qa
     with pytest.raises(MotionError, match="C204A7|C150"):

@@ -1,0 +1,319 @@
+"""Planned motions: a path and its profile ``s(t)``, stepped tick by tick.
+
+Unlike a streaming motion (``rtde_emu.physics.servo``) a planned motion knows its whole path
+and its timing before it starts (``planners``); each ``step(dt)`` advances the profile and
+returns the joint setpoint there.
+
+* :class:`JointMotion` (movej, stopj): the straight joint-space line ``q0 + u * s`` (``u`` has
+  max-norm 1, so ``s`` is the leading joint's travel), or a 6-DOF Ruckig trajectory when it
+  started with a sideways velocity.
+* :class:`LinearMotion` (movel, movep, stopl; movec on an arc): the TCP pose along the path,
+  IK every tick nearest the previous setpoint (a jump or an IK failure raises ``MotionError``:
+  the motion keeps its last good setpoint and never hands out NaN), joint speeds from the
+  Jacobian.
+
+``stop(a)`` (stopj / stopl) replaces the remaining profile by one that brings the path speed to
+zero at ``a`` along the same path (``profiles.stop_along``); the speed slider ``speed_scale``
+scales time (``motion``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import cast
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rtde_emu.geometry import FloatVec
+from rtde_emu.physics.kinematics import ik_nearest, jacobian
+from rtde_emu.physics.robots import RobotModel
+from rtde_emu.physics.trajectory.limits import jumping_joint, path_check, step_error
+from rtde_emu.physics.trajectory.motion import TICK, MotionError, Setpoint, Vec, check_positive
+from rtde_emu.physics.trajectory.profiles import REST, Profile, Segment, stop_along
+
+_INF = math.inf
+
+
+class _PlannedMotion:
+    """The clock, the speed slider, the profile ``s(t)`` up to ``s_end`` and the goal joints
+    (None when unknown, or once a stop ends short of them) of a planned motion."""
+
+    def __init__(self, segment: Segment, s_end: float, q_end: Vec | None) -> None:
+        self._seg = segment
+        self._s_end = s_end
+        self._q_end = q_end
+        self._t = 0.0
+        self.speed_scale = 1.0
+
+    @property
+    def duration(self) -> float:
+        """Total motion time of the current plan [s] (at speed_scale 1)."""
+        return self._seg.end
+
+    @property
+    def elapsed(self) -> float:
+        return self._t
+
+    @property
+    def done(self) -> bool:
+        return self._t >= self.duration
+
+    @property
+    def q_target(self) -> Vec:
+        """Where the current plan comes to rest."""
+        if self._q_end is not None:
+            return self._q_end.copy()
+        return self.sample(self.duration)[0]
+
+    def sample(self, t: float) -> Setpoint:
+        """Setpoint at motion time ``t`` (unscaled derivatives), without advancing."""
+        raise NotImplementedError
+
+    def _stop_from(self, s: float, sd: float, a: float, what: str) -> None:
+        """Replace the profile by a stop from path position ``s`` and speed ``sd`` at ``a``."""
+        stopping = stop_along(self._t, s, sd, a, self.speed_scale, self._s_end, what)
+        if stopping is None:
+            return
+        self._seg, short = stopping
+        if short:
+            self._q_end = None
+
+
+class JointMotion(_PlannedMotion):
+    """A movej / stopj in progress; implements :class:`~.motion.Motion`.
+
+    Either a straight joint-space line ``q0 + u * s(t)`` (``u`` has max-norm 1, so ``s`` is the
+    leading joint's travel) or, when started with a sideways velocity, a 6-DOF Ruckig
+    trajectory. ``stop`` always turns it into a line along the current velocity. Without a
+    direction ``u`` and a profile it stands still at ``q0`` (and reports ``q_end``).
+    """
+
+    def __init__(
+        self,
+        *,
+        q0: Vec,
+        q_end: Vec | None,
+        u: Vec | None = None,
+        segment: Segment = REST,
+        s_end: float = 0.0,
+        nd: Profile | None = None,
+    ) -> None:
+        super().__init__(segment, s_end, q_end)
+        self._q0 = q0
+        self._u = np.zeros(6) if u is None else u
+        self._nd = nd
+
+    @property
+    def duration(self) -> float:
+        """Total motion time of the current plan [s] (at speed_scale 1)."""
+        return float(self._nd.duration) if self._nd is not None else self._seg.end
+
+    def sample(self, t: float) -> Setpoint:
+        """Position, velocity, acceleration at motion time ``t`` (unscaled derivatives)."""
+        t = min(max(t, 0.0), self.duration)
+        if self._nd is not None:
+            p, v, a = self._nd.at_time(t)
+            if t >= self.duration:
+                return np.array(p), np.zeros(6), np.zeros(6)
+            return np.array(p), np.array(v), np.array(a)
+        if t >= self.duration and self._q_end is not None:
+            return self._q_end.copy(), np.zeros(6), np.zeros(6)
+        s, sd, sdd = self._seg.at(t)
+        return self._q0 + self._u * s, self._u * sd, self._u * sdd
+
+    def step(self, dt: float = TICK) -> Setpoint:
+        """Advance by ``dt * speed_scale`` and return the setpoint for the next tick."""
+        scale = self.speed_scale
+        self._t = min(self._t + dt * scale, self.duration)
+        q, qd, qdd = self.sample(self._t)
+        return q, qd * scale, qdd * (scale * scale)
+
+    def stop(self, a: float) -> None:
+        """stopj(a): decelerate along the current direction at ``a`` rad/s^2 (leading joint)."""
+        check_positive("stopj", a=a)
+        if self.done:
+            return
+        if self._nd is not None:
+            q, qd, _ = self.sample(self._t)
+            lead = float(np.max(np.abs(qd)))
+            self._nd = None
+            self._q_end = None
+            self._q0 = q
+            self._u = qd / lead if lead > 0.0 else np.zeros(6)
+            self._s_end = _INF
+            s, sd = 0.0, lead
+        else:
+            s, sd, _ = self._seg.at(self._t)
+        self._stop_from(s, sd, a, "stopj")
+
+
+class LinearMotion(_PlannedMotion):
+    """A movel / stopl in progress; implements :class:`~.motion.Motion`.
+
+    TCP pose at path parameter s: ``p = p0 + dp * s/L``, ``R = exp([dw] s/L) R0`` (base frame).
+    ``unit_accel`` converts a stopl deceleration [m/s^2] into the path unit (1 when ``s`` is in
+    metres, ``ROTATION_SPEED_RATIO`` when the rotation leads and ``s`` is in radians). A
+    subclass may run another path (``circular.ArcMotion``) by overriding :meth:`pose_matrix`
+    and :meth:`unit_twist`.
+    """
+
+    def __init__(
+        self,
+        *,
+        model: RobotModel,
+        q_start: Vec,
+        t_start: NDArray[np.float64],
+        dp: Vec,
+        dw: Vec,
+        length: float,
+        segment: Segment,
+        tcp: FloatVec,
+        unit_accel: float,
+        q_end: Vec | None,
+    ) -> None:
+        super().__init__(segment, length, q_end)
+        self._model = model
+        self._tcp = tuple(float(x) for x in tcp)
+        self._p0 = t_start[:3, 3].copy()
+        self._r0 = t_start[:3, :3].copy()
+        self._dp = dp
+        self._dw = dw
+        self._len = length
+        self._unit_accel = unit_accel
+        self._q = q_start.copy()
+        self._qd = np.zeros(6)
+        self._qd_max = np.asarray(model.qd_max)
+        self.what = "movel"  # the command name in error messages
+        # R(s) R0 = R0 + sin(a) K R0 + (1 - cos(a)) K^2 R0 with a = |dw| s/L (Rodrigues about
+        # the fixed axis of dw, K its cross-product matrix): two products once, not per tick
+        angle = float(np.linalg.norm(dw))
+        self._angle = angle
+        if angle > 1e-12:
+            kx, ky, kz = (float(v) / angle for v in dw)
+            k = np.array([[0.0, -kz, ky], [kz, 0.0, -kx], [-ky, kx, 0.0]])
+            self._k_r0 = k @ self._r0
+            self._k2_r0 = k @ self._k_r0
+        self._pose_template = np.eye(4)
+        self._twist_unit = np.concatenate([dp, dw]) / length if length > 0.0 else np.zeros(6)
+
+    @property
+    def length(self) -> float:
+        """Path length in the path unit (m, or rad when the rotation leads)."""
+        return self._len
+
+    @property
+    def start_rotation(self) -> NDArray[np.float64]:
+        """TCP orientation at the start of the path (3x3, base frame; do not modify)."""
+        return self._r0
+
+    @property
+    def tcp(self) -> tuple[float, ...]:
+        """The TCP offset the path is planned for (flange frame)."""
+        return self._tcp
+
+    @property
+    def segment(self) -> Segment:
+        """The current profile ``s(t)`` of the path parameter."""
+        return self._seg
+
+    @property
+    def q(self) -> Vec:
+        """The last joint setpoint."""
+        return self._q.copy()
+
+    def pose_matrix(self, s: float) -> NDArray[np.float64]:
+        """TCP transform at path parameter ``s``."""
+        lam = s / self._len if self._len > 0.0 else 0.0
+        t = self._pose_template.copy()
+        a = self._angle * lam
+        if a > 1e-12:
+            t[:3, :3] = self._r0 + math.sin(a) * self._k_r0 + (1.0 - math.cos(a)) * self._k2_r0
+        else:
+            t[:3, :3] = self._r0
+        t[:3, 3] = self._p0 + self._dp * lam
+        return t
+
+    def unit_twist(self, s: float) -> Vec:
+        """TCP twist (v, w) in the base frame per unit of path speed at path parameter ``s``."""
+        return self._twist_unit.copy()
+
+    def tcp_pose_at(self, t: float) -> NDArray[np.float64]:
+        """TCP transform the plan prescribes at motion time ``t``."""
+        return self.pose_matrix(self._seg.at(min(max(t, 0.0), self.duration))[0])
+
+    def tcp_twist_at(self, t: float) -> Vec:
+        """TCP twist (v, w) the plan prescribes at motion time ``t`` (unscaled)."""
+        s, sd, _ = self._seg.at(min(max(t, 0.0), self.duration))
+        return self.unit_twist(s) * sd
+
+    def check_path(self, n: int, v_path: float, a_path: float) -> None:
+        """Before the first step: solve the path by IK at ``n`` samples (``limits.path_check``,
+        at the path speed of the trapezoid ``v_path``, ``a_path``) and keep the goal joints.
+
+        Raises:
+            JointSpeedError: a joint would be too fast (by ``ratio``): slow the plan down.
+            MotionError: the path is not reachable or crosses a singularity or a joint limit.
+        """
+        self._q_end = path_check(self._model, self, self._q, n, v_path, a_path)
+
+    def sample(self, t: float) -> Setpoint:
+        """Setpoint at motion time ``t``, solved nearest the last stepped joints (no advance)."""
+        return self._solve(min(max(t, 0.0), self.duration), 0.0, 1.0, commit=False)
+
+    def step(self, dt: float = TICK) -> Setpoint:
+        """Advance by ``dt * speed_scale``; raise MotionError on IK failure or a joint jump."""
+        scale = self.speed_scale
+        t_new = min(self._t + dt * scale, self.duration)
+        out = self._solve(t_new, dt, scale, commit=True)
+        self._t = t_new
+        return out
+
+    def follow(self, t: float, q: FloatVec, qd: FloatVec) -> None:
+        """Move the plan's clock to ``t`` with a setpoint solved elsewhere (blends).
+
+        The next ``step`` continues from ``q`` (IK nearest it, jump check against it).
+        """
+        self._t = min(max(t, 0.0), self.duration)
+        self._q = np.asarray(q, dtype=np.float64).copy()
+        self._qd = np.asarray(qd, dtype=np.float64).copy()
+
+    def _solve(self, t: float, dt: float, scale: float, *, commit: bool) -> Setpoint:
+        s, sd, _ = self._seg.at(t)
+        at_end = t >= self.duration
+        if at_end and self._q_end is not None and s >= self._s_end - 1e-12:
+            q = self._q_end.copy()
+        else:
+            q_sol = ik_nearest(self._model, self.pose_matrix(s), self._q, self._tcp)
+            if q_sol is None:
+                raise MotionError(
+                    f"{self.what}: Inverse kinematics failed, the pose is not reachable"
+                )
+            q = q_sol
+        if dt > 0.0:
+            j = jumping_joint(self._q, q, self._qd_max, dt)
+            if j is not None:
+                raise step_error(self._model, self, s, self._q, j, q, "in one step")
+        if at_end or sd == 0.0 or self._len == 0.0:
+            qd = np.zeros(6)
+        else:
+            twist = self.unit_twist(s) * (sd * scale)
+            try:
+                qd = cast(Vec, np.linalg.solve(jacobian(self._model, q, self._tcp), twist))
+            except np.linalg.LinAlgError:
+                qd = (q - self._q) / dt if dt > 0.0 else np.zeros(6)
+        qdd = (qd - self._qd) / dt if dt > 0.0 else np.zeros(6)
+        if commit:
+            self._q, self._qd = q, qd
+        return q.copy(), qd, qdd
+
+    def stop(self, a: float) -> None:
+        """stopl(a): decelerate along the line at ``a`` m/s^2 (see ``unit_accel``)."""
+        check_positive("stopl", a=a)
+        if self.done:
+            return
+        s, sd, _ = self._seg.at(self._t)
+        self._stop_from(s, sd, a * self._unit_accel, "stopl")
+
+
+__all__ = ["JointMotion", "LinearMotion"]
