@@ -22,6 +22,8 @@ from rtde_emu.physics.kinematics import (
     pose_to_matrix,
     singularity,
 )
+from rtde_emu.physics.kinematics import ik as ik_module
+from rtde_emu.physics.kinematics.velocity import jacobian_dh, jacobian_ur
 from rtde_emu.physics.robots import ARMS, UR3E, RobotModel
 
 TWO_PI = 2.0 * math.pi
@@ -162,8 +164,38 @@ def test_the_closed_form_jacobian_of_every_arm_is_the_dh_product(
 ) -> None:
     # the closed form (every tick of a tool-space move) against the link-by-link definition
     for t in (tcp, [0.0] * 6):
-        diff = np.abs(kin._jacobian_ur(arm, q, t) - kin._jacobian_dh(arm, q, t))
+        diff = np.abs(jacobian_ur(arm, q, t) - jacobian_dh(arm, q, t))
         assert float(np.max(diff)) < 1e-12
+
+
+@given(
+    arm=st.sampled_from(ARMS),
+    q=st.lists(st.floats(-6.3, 6.3), min_size=6, max_size=6),
+)
+@settings(max_examples=300, deadline=None)
+def test_the_three_forms_of_the_forward_kinematics_agree_for_every_arm(
+    arm: RobotModel, q: list[float]
+) -> None:
+    # matrices (planning), the scalar chain (the tick's readout) and the UR closed form (the
+    # IK's check and the Jacobian): the same DH product, kept apart only for speed
+    frames = kin.fk_frames(arm, q)
+    assert np.array_equal(kin.fk_flange(arm, q), frames[5])
+    offset = (0.0, 0.0, 0.15, 0.0, 0.0, 0.0)
+    (x, y, z, *_), _, elbow = kin.tcp_readout(arm, q, (0.0,) * 6, kin.tcp_parts(offset))
+    tcp_point = frames[5][:3, :3] @ offset[:3] + frames[5][:3, 3]
+    assert np.allclose((x, y, z), tcp_point, rtol=0, atol=1e-14)
+    assert np.allclose(elbow, frames[1][:3, 3], rtol=0, atol=1e-14)
+    r, p = kin.ur_flange(arm, q)
+    assert np.allclose(np.reshape(r, (3, 3)), frames[5][:3, :3], rtol=0, atol=1e-14)
+    assert np.allclose(p, frames[5][:3, 3], rtol=0, atol=1e-14)
+    s1, c1, z4, z5, o2, o3, o4, o5, o6, x6, y6 = kin.ur_frames(arm, q, True)
+    assert r == (x6[0], y6[0], z5[0], x6[1], y6[1], z5[1], x6[2], y6[2], z5[2])  # to the bit
+    assert kin.ur_frames(arm, q, False)[:9] == (s1, c1, z4, z5, o2, o3, o4, o5, o6)
+    assert np.allclose((s1, -c1, 0.0), frames[0][:3, 2], rtol=0, atol=1e-14)
+    for o, frame in zip((o2, o3, o4, o5, o6), frames[1:], strict=True):
+        assert np.allclose(o, frame[:3, 3], rtol=0, atol=1e-14)
+    assert np.allclose(z4, frames[3][:3, 2], rtol=0, atol=1e-14)
+    assert np.allclose(z5, frames[4][:3, 2], rtol=0, atol=1e-14)
 
 
 def test_jacobian_matches_finite_differences() -> None:
@@ -258,7 +290,7 @@ def test_ik_nearest_on_the_followed_branch_equals_the_full_table(
             q[2] = rng.uniform(-1e-3, 1e-3)  # elbow nearly stretched
         step = rng.uniform(0.0, 0.02, 6) if k % 3 else rng.uniform(-np.pi, np.pi, 6)
         cases.append((fk_tcp(UR3E, q, tcp), q + step))
-    shortcut = kin._follow_branch
+    shortcut = ik_module.follow_branch
     used = []
 
     def counted(*args: object) -> object:
@@ -266,10 +298,10 @@ def test_ik_nearest_on_the_followed_branch_equals_the_full_table(
         used.append(out is not None)
         return out
 
-    monkeypatch.setattr(kin, "_follow_branch", counted)
+    monkeypatch.setattr(ik_module, "follow_branch", counted)
     fast = [kin.ik_nearest(UR3E, pose, near, tcp) for pose, near in cases]
     assert sum(used) > 1000  # the shortcut answered most near-path cases itself
-    monkeypatch.setattr(kin, "_follow_branch", lambda *a: None)
+    monkeypatch.setattr(ik_module, "follow_branch", lambda *a: None)
     full = [kin.ik_nearest(UR3E, pose, near, tcp) for pose, near in cases]
     taken = 0
     for a, b in zip(fast, full, strict=True):
