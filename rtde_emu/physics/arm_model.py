@@ -44,7 +44,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from rtde_emu.physics.kinematics import fk_frames
+from rtde_emu.physics.kinematics import fk_frames, is_ur_type
+from rtde_emu.physics.plant import ARM_JOINT_NAMES
 from rtde_emu.physics.robots import RobotModel
 
 MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
@@ -64,27 +65,13 @@ _BODIES = (
     "wrist_2_link",
     "wrist_3_link",
 )
-_JOINTS = (
-    "shoulder_pan_joint",
-    "shoulder_lift_joint",
-    "elbow_joint",
-    "wrist_1_joint",
-    "wrist_2_joint",
-    "wrist_3_joint",
-)
 _MOTORS = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
-_UR_ALPHA = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
 
 
 def check_ur_structure(arm: RobotModel) -> None:
-    """Raise ValueError unless ``arm`` has UR's DH structure (the generator's layout needs it)."""
-    ok = (
-        all(abs(a - b) < 1e-12 for a, b in zip(arm.dh_alpha, _UR_ALPHA, strict=True))
-        and all(abs(arm.dh_a[i]) < 1e-12 for i in (0, 3, 4, 5))
-        and all(abs(arm.dh_d[i]) < 1e-12 for i in (1, 2))
-        and all(abs(t) < 1e-12 for t in arm.dh_theta)
-    )
-    if not ok:
+    """Raise ValueError unless ``arm`` has UR's DH structure (``kinematics.fk.ur_structure``)
+    without joint offsets (the generator's layout needs both)."""
+    if not (is_ur_type(arm) and all(abs(t) < 1e-12 for t in arm.dh_theta)):
         raise ValueError(f"{arm.name}: the DH table does not have UR's structure")
 
 
@@ -299,7 +286,7 @@ def arm_mjcf(arm: RobotModel, *, hande: bool = True) -> str:
         arm_ = (0.04 if j < 3 else 0.01) * _scaled_torque(arm, j)
         damp = 0.5 * _scaled_torque(arm, j)
         return (
-            f'<joint name="{_JOINTS[j]}" class="{cls}"{axis}{rng} '
+            f'<joint name="{ARM_JOINT_NAMES[j]}" class="{cls}"{axis}{rng} '
             f'armature="{_f(arm_)}" damping="{_f(damp)}"/>'
         )
 
@@ -358,7 +345,7 @@ def arm_mjcf(arm: RobotModel, *, hande: bool = True) -> str:
         "</body>",
     ]
     motors = [
-        f'<motor name="{_MOTORS[j]}" class="{key}" joint="{_JOINTS[j]}" '
+        f'<motor name="{_MOTORS[j]}" class="{key}" joint="{ARM_JOINT_NAMES[j]}" '
         f'ctrlrange="{_v(-arm.torque_max[j], arm.torque_max[j])}"/>'
         for j in range(6)
     ]

@@ -35,15 +35,9 @@ __all__ = ["HANDE_COM_M", "HANDE_MASS_KG", "LINK_COMS_M", "KinematicPlant"]
 
 GRAVITY_M_S2 = 9.81
 
-LINK_COMS_M: tuple[tuple[float, float, float], ...] = (
-    (0.0, -0.02, 0.0),
-    (0.13, 0.0, 0.1157),
-    (0.05, 0.0, 0.0238),
-    (0.0, 0.0, 0.01),
-    (0.0, 0.0, 0.01),
-    (0.0, 0.0, -0.02),
-)
-"""UR3e link centres of mass in their DH frames (UR's DH article, ur3e-parameters.md)."""
+LINK_COMS_M: tuple[tuple[float, float, float], ...] = UR3E.link_coms
+"""UR3e link centres of mass in their DH frames (UR's DH article, ur3e-parameters.md): the
+fallback for an arm without its own."""
 
 HANDE_MASS_KG = 1.0
 HANDE_COM_M = (0.0, 0.0, 0.065)

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import re
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import cast
@@ -64,6 +65,21 @@ def _read(path: Path) -> ET.Element:
         return ET.fromstring(_strip_comments(path.read_text(encoding="utf-8")))
     except (OSError, UnicodeDecodeError, ET.ParseError) as exc:
         raise SceneError(f"cannot read scene {path}: {exc}") from exc
+
+
+def _merge_options(root: ET.Element, defaults: Mapping[str, str]) -> ET.Element:
+    """The scene's ``<option>`` (made, first in the file, if it has none): ``defaults``,
+    overridden by what the scene sets."""
+    opt = root.find("option")
+    merged = dict(defaults)
+    if opt is not None:
+        merged.update(opt.attrib)
+        opt.attrib.clear()
+    else:
+        opt = ET.Element("option")
+        root.insert(0, opt)
+    opt.attrib.update(merged)
+    return opt
 
 
 def _has_arm(root: ET.Element) -> bool:
@@ -166,16 +182,8 @@ def scene_mjcf(scene_path: Path | str, arm: RobotModel) -> str | None:
                 stat.set("extent", _fmt([float(stat.get("extent", "1")) * k]))
 
     # options: the arm's, overridden by what the scene sets
-    opt = root.find("option")
     arm_opt = arm_root.find("option")
-    merged = dict(arm_opt.attrib if arm_opt is not None else PHYSICS_OPTIONS)
-    if opt is not None:
-        merged.update(opt.attrib)
-        opt.attrib.clear()
-    else:
-        opt = ET.Element("option")
-        root.insert(0, opt)
-    opt.attrib.update(merged)
+    opt = _merge_options(root, arm_opt.attrib if arm_opt is not None else PHYSICS_OPTIONS)
     if arm_opt is not None:
         for child in list(arm_opt):
             opt.insert(0, child)
@@ -239,15 +247,7 @@ def cell_mjcf(scene_path: Path | str, arms: list[CellArm]) -> tuple[str, dict[st
         if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_-]*", n):
             raise SceneError(f"arm name {n!r}: letters, digits, '-' and '_' only")
     _absolute_files(root, path.parent)
-    opt = root.find("option")
-    merged = dict(PHYSICS_OPTIONS)
-    if opt is not None:
-        merged.update(opt.attrib)
-        opt.attrib.clear()
-    else:
-        opt = ET.Element("option")
-        root.insert(0, opt)
-    opt.attrib.update(merged)
+    _merge_options(root, PHYSICS_OPTIONS)
     compiler = root.find("compiler")
     if compiler is None:
         compiler = ET.Element("compiler")

@@ -54,6 +54,7 @@ from rtde_emu.physics.kinematics import (
     rotvec_to_matrix,
 )
 from rtde_emu.physics.robots import UR3E, RobotModel
+from rtde_emu.physics.trajectory.limits import jumping_joint
 from rtde_emu.physics.trajectory.motion import TICK, MotionError, Setpoint
 
 Vec = NDArray[np.float64]
@@ -96,6 +97,17 @@ def _toward_norm(current: Vec, target: Vec, max_step: float) -> Vec:
     if n <= max_step or n < _EPS:
         return target.copy()
     return current + diff * (max_step / n)
+
+
+def _clamp_speed(model: RobotModel, qd: Vec) -> Vec:
+    """``qd`` scaled down, direction kept, until no joint is faster than ``model.qd_max``."""
+    over = float(np.max(np.abs(qd) / np.asarray(model.qd_max)))
+    return qd / over if over > 1.0 else qd
+
+
+def _check_accel(what: str, a: float) -> None:
+    if not (a > 0 and math.isfinite(a)):
+        raise ValueError(f"{what}: acceleration must be positive, got {a}")
 
 
 def _joint_speeds(model: RobotModel, q: Vec, tcp: FloatVec, twist: Vec, what: str) -> Vec:
@@ -149,42 +161,38 @@ class _Streaming:
         return q_new.copy(), qd_new * scale, qdd * (scale * scale)
 
 
-class SpeedJointMotion(_Streaming):
-    """speedj: ramp the joint velocity to a target and hold it (see the module docstring)."""
+class _SpeedMotion(_Streaming):
+    """What speedj and speedl share: a target speed, approached at ``a``, held until the
+    command expires, then a stop at the same ``a`` (module docstring, *Expiry*)."""
 
-    def __init__(self, q: FloatVec, qd: FloatVec, *, model: RobotModel = UR3E) -> None:
+    def __init__(self, model: RobotModel, q: FloatVec, qd: FloatVec) -> None:
         super().__init__(model, q, qd)
         self._target = np.zeros(6)
         self._a = 1.0
         self._hold_until: float | None = None  # None: until the target speed is reached
         self._stopping = False
 
-    def command(self, qd: FloatVec, a: float, t: float = 0.0) -> None:
-        """A new speedj(qd, a, t): ``a`` rad/s^2 (leading joint), ``t`` s (0: until reached)."""
-        target = _vec(qd, "speedj qd")
-        if not (a > 0 and math.isfinite(a)):
-            raise ValueError(f"speedj: acceleration must be positive, got {a}")
-        lim = np.asarray(self._model.qd_max)
-        over = float(np.max(np.abs(target) / lim))
-        if over > 1.0:
-            target = target / over  # keep the direction, at the fastest allowed speed
+    @property
+    def reached(self) -> bool:
+        """The speed equals the commanded one."""
+        raise NotImplementedError
+
+    def _aim(self, target: Vec, a: float, t: float) -> None:
+        """Take a new command: ``target`` at ``a``, held ``t`` s (0: until reached)."""
         self._target, self._a = target, float(a)
         self._hold_until = self._t + t if t > 0 else None
         self._stopping = False
         self._done = False
 
-    @property
-    def reached(self) -> bool:
-        """The velocity equals the commanded one."""
-        return bool(np.max(np.abs(self._qd - self._target)) < 1e-9)
-
     def stop(self, a: float) -> None:
-        """Decelerate to rest at ``a`` rad/s^2 (leading joint); then the motion is done."""
+        """Decelerate to rest at ``a`` (speedj: rad/s^2 of the leading joint; speedl: m/s^2 of
+        the tool); then the motion is done."""
         if not (a > 0 and math.isfinite(a)):
             raise ValueError(f"stop: deceleration must be positive, got {a}")
         self._target, self._a, self._stopping = np.zeros(6), float(a), True
 
-    def step(self, dt: float = TICK) -> Setpoint:
+    def _tick(self, dt: float) -> float:
+        """Advance the clock by ``dt * speed_scale`` (returned) and stop an expired command."""
         dt_m = dt * self.speed_scale
         self._t += dt_m
         if not self._stopping:
@@ -192,6 +200,29 @@ class SpeedJointMotion(_Streaming):
                 self._hold_until = self._t
             if self._hold_until is not None and self._t > self._hold_until + GRACE_S:
                 self.stop(self._a)
+        return dt_m
+
+
+class SpeedJointMotion(_SpeedMotion):
+    """speedj: ramp the joint velocity to a target and hold it (see the module docstring)."""
+
+    def __init__(self, q: FloatVec, qd: FloatVec, *, model: RobotModel = UR3E) -> None:
+        super().__init__(model, q, qd)
+
+    def command(self, qd: FloatVec, a: float, t: float = 0.0) -> None:
+        """A new speedj(qd, a, t): ``a`` rad/s^2 (leading joint), ``t`` s (0: until reached)."""
+        target = _vec(qd, "speedj qd")
+        _check_accel("speedj", a)
+        # beyond the limits: keep the direction, at the fastest allowed speed
+        self._aim(_clamp_speed(self._model, target), a, t)
+
+    @property
+    def reached(self) -> bool:
+        """The velocity equals the commanded one."""
+        return bool(np.max(np.abs(self._qd - self._target)) < 1e-9)
+
+    def step(self, dt: float = TICK) -> Setpoint:
+        dt_m = self._tick(dt)
         qd_new = _toward(self._qd, self._target, self._a * dt_m)
         q_new = self._q + 0.5 * (self._qd + qd_new) * dt_m
         out = self._advance(q_new, qd_new, dt_m, "speedj")
@@ -200,7 +231,7 @@ class SpeedJointMotion(_Streaming):
         return out
 
 
-class SpeedLinearMotion(_Streaming):
+class SpeedLinearMotion(_SpeedMotion):
     """speedl: ramp the TCP twist (base frame) to a target and hold it."""
 
     def __init__(
@@ -214,22 +245,14 @@ class SpeedLinearMotion(_Streaming):
         super().__init__(model, q, qd)
         self._tcp = tuple(float(x) for x in tcp)
         self._twist: Vec = jacobian(model, self._q, self._tcp) @ self._qd
-        self._target = np.zeros(6)
-        self._a = 1.0
         self._a_rot = 1.0
-        self._hold_until: float | None = None
-        self._stopping = False
 
     def command(self, xd: FloatVec, a: float, t: float = 0.0, a_rot: float | None = None) -> None:
         """A new speedl(xd, a, t, aRot): xd = (vx, vy, vz, wx, wy, wz) in the base frame."""
         target = _vec(xd, "speedl xd")
-        if not (a > 0 and math.isfinite(a)):
-            raise ValueError(f"speedl: acceleration must be positive, got {a}")
-        self._target, self._a = target, float(a)
+        _check_accel("speedl", a)
+        self._aim(target, a, t)
         self._a_rot = float(a) if a_rot is None or a_rot <= 0 else float(a_rot)
-        self._hold_until = self._t + t if t > 0 else None
-        self._stopping = False
-        self._done = False
 
     @property
     def twist(self) -> Vec:
@@ -241,19 +264,11 @@ class SpeedLinearMotion(_Streaming):
 
     def stop(self, a: float) -> None:
         """stopl(a): decelerate the tool to rest at ``a`` m/s^2."""
-        if not (a > 0 and math.isfinite(a)):
-            raise ValueError(f"stop: deceleration must be positive, got {a}")
-        self._target, self._a, self._stopping = np.zeros(6), float(a), True
+        super().stop(a)
         self._a_rot = max(self._a_rot, float(a))
 
     def step(self, dt: float = TICK) -> Setpoint:
-        dt_m = dt * self.speed_scale
-        self._t += dt_m
-        if not self._stopping:
-            if self._hold_until is None and self.reached:
-                self._hold_until = self._t
-            if self._hold_until is not None and self._t > self._hold_until + GRACE_S:
-                self.stop(self._a)
+        dt_m = self._tick(dt)
         lin = _toward_norm(self._twist[:3], self._target[:3], self._a * dt_m)
         ang = _toward_norm(self._twist[3:], self._target[3:], self._a_rot * dt_m)
         self._twist = np.concatenate([lin, ang])
@@ -310,10 +325,7 @@ class ServoJointMotion(_Streaming):
         ff = self._target_v if ahead > 0.0 else np.zeros(6)
         ref = self._target - ff * max(0.0, ahead)
         v_des = ff + (ref - self._q) / max(self._tau, dt_m)
-        lim = np.asarray(model.qd_max)
-        over = float(np.max(np.abs(v_des) / lim))
-        if over > 1.0:
-            v_des = v_des / over
+        v_des = _clamp_speed(model, v_des)
         qd_new = _toward(self._qd, v_des, float(np.min(model.qdd_max)) * dt_m)
         q_new = self._q + 0.5 * (self._qd + qd_new) * dt_m
         out = self._advance(q_new, qd_new, dt_m, "servoj")
@@ -393,8 +405,7 @@ class ServoLinearMotion(_Streaming):
         q_new = ik_nearest(self._model, nxt, self._q, self._tcp)
         if q_new is None:
             raise MotionError("servoc: Inverse kinematics failed along the path")
-        jump = np.abs(q_new - self._q)
-        if np.any(jump > 1.5 * np.asarray(self._model.qd_max) * dt_m + 1e-9):
+        if jumping_joint(self._q, q_new, np.asarray(self._model.qd_max), dt_m) is not None:
             raise MotionError("servoc: joint jump (singularity along the path)")
         qd_new = (q_new - self._q) / dt_m if dt_m > 0 else np.zeros(6)
         self._speed = speed
