@@ -2,7 +2,7 @@
 
 URScript poses carry their orientation as a rotation vector (axis times angle, UR's Script
 Manual). The script layer (``script/spatial.py``, pure Python on tuples) and the physics
-layer (``physics/kinematics.py``, numpy) both convert through this module, so the two can
+layer (``physics/kinematics/``, numpy) both convert through this module, so the two can
 never drift apart. Lowest layer: it imports nothing of the package.
 
 Accuracy over the whole range of angles:

@@ -122,3 +122,47 @@ def test_no_import_cycle_between_modules() -> None:
 
     for name in sorted(graph):
         visit(name, [])
+
+
+def _own_names(tree: ast.Module) -> set[str]:
+    """What a module defines: functions, classes, names it binds, attributes it sets on
+    ``self``/``cls``, and the strings of ``__slots__``."""
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+            names.add(node.name)
+        elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+            names.add(node.id)
+        elif (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.ctx, ast.Store)
+            and isinstance(node.value, ast.Name)
+            and node.value.id in ("self", "cls")
+        ):
+            names.add(node.attr)
+        elif (
+            isinstance(node, ast.Constant)
+            and isinstance(node.value, str)
+            and node.value.startswith("_")
+            and node.value.isidentifier()
+        ):
+            names.add(node.value)  # __slots__ entries
+    return names
+
+
+@pytest.mark.parametrize("path", MODULES, ids=[str(p.relative_to(PKG)) for p in MODULES])
+def test_no_private_attribute_of_another_module(path: Path) -> None:
+    """``obj._name`` only where ``_name`` belongs to this module: a module never reads or sets
+    what another module keeps private (the controller's parts, the plant, a motion)."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    own = _own_names(tree)
+    foreign = [
+        f"line {node.lineno}: {ast.unparse(node)}"
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Attribute)
+        and node.attr.startswith("_")
+        and not node.attr.startswith("__")
+        and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"))
+        and node.attr not in own
+    ]
+    assert not foreign, f"{path.relative_to(PKG)} uses private names of other modules: {foreign}"
