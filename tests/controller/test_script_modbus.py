@@ -42,7 +42,11 @@ def test_inputs_outputs_and_registers_round_trip_through_a_real_unit() -> None:
             write_output_integer_register(1, ain[1])
             modbus_set_output_signal("DOUT", True, False)
             modbus_set_output_register("HOLD", 4321, False)
-            sleep(0.3)
+            n = 0
+            while modbus_get_signal_status("HOLD") != 4321 and n < 250:
+              sleep(0.02)
+              n = n + 1
+            end
             write_output_integer_register(2, modbus_get_signal_status("HOLD"))
             """,
             modbus_port=unit.port,
