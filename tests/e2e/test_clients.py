@@ -50,8 +50,15 @@ def test_ur_rtde_receive_follows_actual_q_during_movej(robot: Robot) -> None:
         assert all(abs(t * 500 - round(t * 500)) < 1e-6 for t in stamps)
         d = 0.6
         expected = d / 1.05 + 1.05 / 1.4
+        # The move's duration in robot time, bracketed so that a test thread that was not
+        # scheduled for a while (a loaded machine) cannot fail it: the samples seen moving span
+        # at most the move; the last one still at the start and the first one at the goal
+        # span at least the move.
         moving = [t for t, b in samples if q0[0] + 1e-4 < b < goal[0] - 1e-4]
-        assert moving[-1] - moving[0] == pytest.approx(expected, abs=0.15)
+        before = max(t for t, b in samples if b <= q0[0] + 1e-4)
+        arrived = min(t for t, b in samples if b >= goal[0] - 1e-4)
+        assert moving[-1] - moving[0] <= expected + 0.15
+        assert arrived - before >= expected - 0.15
     finally:
         r.disconnect()
 
