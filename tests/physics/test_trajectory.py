@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from rtde_emu.physics.kinematics import (
     fk_flange,
@@ -387,3 +389,25 @@ def test_a_linear_move_too_fast_for_the_joints_is_slowed_timed_or_not() -> None:
         assert motion.sample(motion.duration)[0] == pytest.approx(
             kin.ik_nearest(UR3E, goal, q0), abs=1e-6
         )
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(st.floats(-7.0, 7.0), min_size=6, max_size=6),
+    st.lists(st.floats(-0.05, 0.05), min_size=6, max_size=6),
+    st.sampled_from([0.002, 0.008]),
+)
+def test_a_joint_jumps_when_its_step_beats_the_speed_limit(
+    q_prev: list[float], step: list[float], dt: float
+) -> None:
+    """The per-tick jump check: a joint whose step in one tick exceeds JOINT_JUMP_FACTOR times
+    its speed limit jumps; of several, the one furthest beyond its limit is named."""
+    from rtde_emu.physics.trajectory.limits import JOINT_JUMP_FACTOR, jumping_joint
+
+    qd_max = np.asarray(UR3E.qd_max)
+    a = np.asarray(q_prev)
+    b = a + np.asarray(step)
+    jump = np.abs(b - a)
+    over = jump > JOINT_JUMP_FACTOR * qd_max * dt + 1e-9
+    want = int(np.argmax(jump / qd_max)) if over.any() else None
+    assert jumping_joint(a, b, qd_max, dt) == want

@@ -101,10 +101,20 @@ def jumping_joint(q_prev: Vec, q: Vec, qd_max: Vec, dt: float) -> int | None:
     A jump is a step above ``JOINT_JUMP_FACTOR * qd_max * dt``; of several, the one furthest
     relative to its speed limit.
     """
-    jump = np.abs(q - q_prev)
-    if np.any(jump > JOINT_JUMP_FACTOR * qd_max * dt + 1e-9):
-        return int(np.argmax(jump / qd_max))
-    return None
+    # in floats, the same operations in the same order as numpy's elementwise ones (the
+    # check runs every tick of a linear, blended or servo motion: 7 small numpy calls cost
+    # ~12 us of it, this ~3 us)
+    qs = q.tolist() if isinstance(q, np.ndarray) else [float(x) for x in q]
+    ps = q_prev.tolist() if isinstance(q_prev, np.ndarray) else [float(x) for x in q_prev]
+    vs = qd_max.tolist() if isinstance(qd_max, np.ndarray) else [float(x) for x in qd_max]
+    jumped = False
+    for a, b, v in zip(qs, ps, vs, strict=True):
+        if abs(a - b) > JOINT_JUMP_FACTOR * v * dt + 1e-9:
+            jumped = True
+            break
+    if not jumped:
+        return None
+    return int(np.argmax(np.abs(q - q_prev) / qd_max))  # rare: the error's joint, as before
 
 
 def limit_error(what: str, j: int, where: str) -> MotionError:
