@@ -33,6 +33,8 @@ from rtde_emu.server import framing
 
 WORKER_START_TIMEOUT_S = 30.0
 MAX_FRAME_BYTES = 16 * 1024 * 1024  # a JPEG reply, read whole by the event loop
+MAX_MESSAGE_HEADER_BYTES = 16 * 1024
+WORKER_LIMITS = {"max_header": MAX_MESSAGE_HEADER_BYTES, "max_payload": MAX_FRAME_BYTES}
 JPEG_QUALITY = 85
 
 
@@ -132,7 +134,7 @@ class RenderWorker:
         timer = threading.Timer(WORKER_START_TIMEOUT_S, proc.kill)
         timer.start()
         try:
-            hello, _ = framing.read_blocking(proc.stdout)  # type: ignore[arg-type]
+            hello, _ = framing.read_blocking(proc.stdout, **WORKER_LIMITS)  # type: ignore[arg-type]
         except (OSError, ValueError, EOFError) as exc:
             hello = {"ok": False, "error": f"worker exited ({exc or 'no reply'})"}
         finally:
@@ -170,7 +172,7 @@ class RenderWorker:
         with self._lock:
             try:
                 framing.write_blocking(proc.stdin, header, snap.qpos)  # type: ignore[arg-type]
-                reply, payload = framing.read_blocking(proc.stdout)  # type: ignore[arg-type]
+                reply, payload = framing.read_blocking(proc.stdout, **WORKER_LIMITS)  # type: ignore[arg-type]
             except (OSError, ValueError, EOFError) as exc:
                 self.error = f"the render worker stopped ({exc})"
                 proc.kill()
@@ -212,7 +214,9 @@ class RenderWorker:
         async with self._alock:  # type: ignore[union-attr]
             try:
                 transport.write(framing.encode(header, qpos or b""))
-                reply, payload = await asyncio.wait_for(framing.read(reader), timeout)
+                reply, payload = await asyncio.wait_for(
+                    framing.read(reader, **WORKER_LIMITS), timeout
+                )
             except TimeoutError:
                 self.error = f"the render worker did not answer within {timeout:g} s"
                 proc.kill()
@@ -299,7 +303,7 @@ def render_worker_main() -> None:
     framing.write_blocking(out, {"ok": True, "renderer": gl, "cameras": list(renderer.cameras)})
     while True:
         try:
-            req, payload = framing.read_blocking(inp)
+            req, payload = framing.read_blocking(inp, **WORKER_LIMITS)
         except (EOFError, ValueError, OSError):
             return
         try:

@@ -3,8 +3,8 @@
 One message is a 4-byte big-endian length, a JSON header of that length, then ``header["n"]``
 bytes of payload (a frame, the arm's ``qpos``), so binary data never goes through JSON. The
 bridge (server/http_process.py, over a socketpair) and the render worker's pipes
-(server/camera.py) both speak it; the readers refuse a header or a payload over their limit
-before they read it.
+(server/camera.py) both speak it; the readers refuse a header or a payload over the limits
+the caller gives (each channel has its own) before they read it.
 """
 
 from __future__ import annotations
@@ -15,8 +15,6 @@ import struct
 from typing import Any, BinaryIO
 
 _HEAD = struct.Struct(">I")
-MAX_HEADER_BYTES = 4 * 1024 * 1024  # a /world answer of a big scene is JSON in the header
-MAX_PAYLOAD_BYTES = 64 * 1024 * 1024  # a large frame
 
 
 def encode(header: dict[str, Any], payload: bytes = b"") -> bytes:
@@ -31,11 +29,11 @@ def _checked(size: int, limit: int, what: str) -> int:
 
 
 async def read(
-    reader: asyncio.StreamReader, max_payload: int = MAX_PAYLOAD_BYTES
+    reader: asyncio.StreamReader, *, max_header: int, max_payload: int
 ) -> tuple[dict[str, Any], bytes]:
     """One message from an asyncio stream."""
     (size,) = _HEAD.unpack(await reader.readexactly(_HEAD.size))
-    header = json.loads(await reader.readexactly(_checked(size, MAX_HEADER_BYTES, "header")))
+    header = json.loads(await reader.readexactly(_checked(size, max_header, "header")))
     n = _checked(int(header.get("n", 0)), max_payload, "payload")
     return header, (await reader.readexactly(n) if n else b"")
 
@@ -51,11 +49,11 @@ def _exactly(stream: BinaryIO, n: int) -> bytes:
 
 
 def read_blocking(
-    stream: BinaryIO, max_payload: int = MAX_PAYLOAD_BYTES
+    stream: BinaryIO, *, max_header: int, max_payload: int
 ) -> tuple[dict[str, Any], bytes]:
     """One message from a blocking binary stream (a pipe)."""
     (size,) = _HEAD.unpack(_exactly(stream, _HEAD.size))
-    header = json.loads(_exactly(stream, _checked(size, MAX_HEADER_BYTES, "header")))
+    header = json.loads(_exactly(stream, _checked(size, max_header, "header")))
     n = _checked(int(header.get("n", 0)), max_payload, "payload")
     return header, _exactly(stream, n) if n else b""
 

@@ -51,6 +51,8 @@ log = logging.getLogger(__name__)
 
 MAX_RESTARTS = 5
 BRIDGE_TIMEOUT_S = 10.0
+MAX_MESSAGE_BYTES = 4 * 1024 * 1024
+BRIDGE_LIMITS = {"max_header": MAX_MESSAGE_BYTES, "max_payload": MAX_MESSAGE_BYTES}
 
 
 def bind_listener(host: str, port: int = CAMERA_PORT) -> socket.socket:
@@ -187,7 +189,7 @@ class HttpProcess:
         try:
             while True:
                 try:
-                    header, _ = await framing.read(reader)
+                    header, _ = await framing.read(reader, **BRIDGE_LIMITS)
                 except (asyncio.IncompleteReadError, ConnectionError, ValueError):
                     return
                 writer.write(await self._answer(header))
@@ -259,7 +261,7 @@ class BridgeSource(RobotSource):
     async def _receive(self) -> None:
         try:
             while True:
-                header, payload = await framing.read(self._reader)
+                header, payload = await framing.read(self._reader, **BRIDGE_LIMITS)
                 fut = self._waiting.pop(int(header.get("id", -1)), None)
                 if fut is not None and not fut.done():
                     fut.set_result((header, payload))
