@@ -140,7 +140,7 @@ class Controller:
         self.modbus_port = 502  # TCP port of the Modbus units URScript signals reach
         # where the External Control URCap node fetches its script (--external-control)
         self.external_control: tuple[str, int] = (DEFAULT_HOST, DEFAULT_PORT)
-        self._inbox: collections.deque[Callable[[], None]] = collections.deque()
+        self._inbox: collections.deque[Callable[[], object]] = collections.deque()
         self._outcomes: list[tuple[Future[Any], bool, object]] = []  # resolved by settle()
         self.log = MessageLog()  # robot messages for the primary clients and the log
         self._step = 0
@@ -225,7 +225,7 @@ class Controller:
     def later(self, fn: Callable[[], object]) -> None:
         """Run ``fn`` at the start of the next tick (tick thread: what cannot happen inside
         the program's own step, such as stopping it; no future to resolve)."""
-        self._inbox.append(fn)  # type: ignore[arg-type]
+        self._inbox.append(fn)
 
     def settle(self) -> None:
         """Resolve the futures of the commands the last tick ran (the runner calls it after the
@@ -479,14 +479,7 @@ class Controller:
         cold_boot, remote_control = self._boot
         self.slot.generation += 1  # a play still fetching External Control is void
         self.end_program("reset")
-        self.slot.retire(self.slot.loaded)
-        self.slot.loaded = None
-        self.slot.retire(self.slot.program)
-        self.slot.program = None
-        self.slot.name = ""
-        self.slot.runtime = RuntimeState.STOPPED
-        self.slot.paused = False
-        self.slot.pause_scale = 1.0
+        self.slot.clear()
         self.modes.reset(cold_boot=cold_boot)
         self.policy.remote_control = remote_control
         self.policy.operational_mode = "NONE"

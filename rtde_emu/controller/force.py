@@ -146,6 +146,16 @@ class ForceControl:
         self._c = c
         plant = c.plant
         self._has_tool = hasattr(plant, "tool_gravity")
+        self._as_at_boot()
+        self._fk_memo: tuple[bytes, tuple[float, ...], np.ndarray] | None = None
+        self._tcp_memo: tuple[tuple[float, ...], np.ndarray] | None = None
+        self._sensor_memo: tuple[object, tuple[object, ...], np.ndarray] | None = None
+        self._push_until: int | None = None
+        self._tool_bodies: frozenset[str] = (
+            plant.tool_body_names() if hasattr(plant, "tool_body_names") else frozenset()
+        )
+
+    def _as_at_boot(self) -> None:
         self.mode: _Mode | None = None
         self.damping = 0.005
         self.gain_scaling = 1.0
@@ -155,26 +165,11 @@ class ForceControl:
         self.torque_active = False
         self._q_set: np.ndarray | None = None
         self._q_motion: np.ndarray | None = None
-        self._fk_memo: tuple[bytes, tuple[float, ...], np.ndarray] | None = None
-        self._tcp_memo: tuple[tuple[float, ...], np.ndarray] | None = None
-        self._sensor_memo: tuple[object, tuple[object, ...], np.ndarray] | None = None
-        self._push_until: int | None = None
-        self._tool_bodies: frozenset[str] = (
-            plant.tool_body_names() if hasattr(plant, "tool_body_names") else frozenset()
-        )
 
     def reset(self) -> None:
         """As at boot (``emu reset``): position control, default damping and gain scaling, the
         sensor not zeroed, no push."""
-        self.mode = None
-        self.damping = 0.005
-        self.gain_scaling = 1.0
-        self.zero = np.zeros(6)
-        self._zeroed = False
-        self._torque = None
-        self.torque_active = False
-        self._q_set = None
-        self._q_motion = None
+        self._as_at_boot()
         if self._push_until is not None or getattr(self._c.plant, "push", None) is not None:
             self.push(None, None)
 

@@ -181,20 +181,28 @@ class ProgramSlot:
     )
 
     def __init__(self) -> None:
-        self.program: Program | None = None
         self.interp: Interpreter | None = None  # None: no program runs
-        self.runtime = RuntimeState.STOPPED
-        self.name = ""
-        self.loaded: Any = None  # the dashboard's loaded program (controller/programs.py)
-        self.paused = False
-        self.pause_scale = 1.0  # ramps to 0 on pause: motion slows down along its path
         self.waiting: Program | None = None  # sent while the brakes were releasing
         self.generation = 0  # bumped by stop: a pending External Control play is void
         self._retired: collections.deque[object] = collections.deque()
+        self.program: Program | None = None
+        self.loaded: Any = None  # the dashboard's loaded program (controller/programs.py)
+        self._idle()
 
-    @property
-    def running(self) -> bool:
-        return self.interp is not None
+    def _idle(self) -> None:
+        self.runtime = RuntimeState.STOPPED
+        self.name = ""
+        self.paused = False
+        self.pause_scale = 1.0  # ramps to 0 on pause: motion slows down along its path
+
+    def clear(self) -> None:
+        """No program and none loaded, as at boot (``emu reset``, after the running program
+        was stopped); both are retired. The stop generation goes on."""
+        self.retire(self.loaded)
+        self.loaded = None
+        self.retire(self.program)
+        self.program = None
+        self._idle()
 
     def retire(self, obj: object) -> None:
         """Keep a program or interpreter the tick lets go of, for :meth:`take_retired`: freeing

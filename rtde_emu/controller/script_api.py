@@ -126,10 +126,7 @@ class ScriptApi:
         self._warned = 0  # blend warnings of the running sequence already published
         self.payload_inertia: tuple[float, ...] = (0.0,) * 6
         self.force_mode_params: tuple[object, ...] | None = None
-        self.ft_offset: tuple[float, ...] = (0.0,) * 6
         self.ft_inputs: dict[bool, tuple[object, ...]] = {}
-        self.teach = False
-        self.last_direct_torque: tuple[float, ...] = ()
         self._contact_since: int | None = None
 
     # ---- per-tick duties (called by the controller before the program step)
@@ -397,15 +394,13 @@ class ScriptApi:
 
     def direct_torque(self, torque: list[float], friction_comp: bool) -> MotionHandle:
         """Torque control for this cycle (controller/force.py): the motors give ``torque`` plus
-        gravity compensation; without a new command next cycle the arm holds where it is.
-        ``last_direct_torque`` keeps the command."""
+        gravity compensation; without a new command next cycle the arm holds where it is."""
         c = self._c
-        self.last_direct_torque = tuple(float(x) for x in torque)
         if not hasattr(c.plant, "set_joint_torque"):
             if c.arm.motion is not None:  # a plant without dynamics: the arm holds
                 c.arm.begin_stop(CANCEL_DECEL)
             return TimedHandle(c.arm, c.arm.motion, 1)
-        self._force.direct_torque(self.last_direct_torque, friction_comp)
+        self._force.direct_torque(torque, friction_comp)
         return CycleHandle(lambda: c.step_count)
 
     # ---- messages
@@ -698,9 +693,7 @@ class ScriptApi:
         self._force.gain_scaling = float(scaling)
 
     def zero_ftsensor(self) -> None:
-        force = self._force
-        force.zero_sensor()
-        self.ft_offset = tuple(float(x) for x in force.zero)
+        self._force.zero_sensor()
 
     def ft_input(
         self, external: bool, enable: bool, mass: float, offset: list[float], cog: list[float]
@@ -711,7 +704,6 @@ class ScriptApi:
             self.ft_inputs.pop(external, None)
 
     def teach_mode(self, enable: bool) -> None:
-        self.teach = enable
         self._force.teach(enable)
 
     def freedrive_mode(self, enable: bool, free_axes: list[int], feature: list[float]) -> None:
