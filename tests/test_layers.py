@@ -4,6 +4,7 @@ controller -> server -> app)."""
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -40,8 +41,14 @@ def _part(path: Path) -> str:
     return rel.parts[0].removesuffix(".py")
 
 
+@functools.cache
+def _tree(path: Path) -> ast.Module:
+    """A module's syntax tree, parsed once for all the checks below."""
+    return ast.parse(path.read_text(), filename=str(path))
+
+
 def _imports(path: Path) -> list[str]:
-    tree = ast.parse(path.read_text(), filename=str(path))
+    tree = _tree(path)
     names: list[str] = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -95,7 +102,7 @@ def _module_graph() -> dict[str, set[str]]:
     graph: dict[str, set[str]] = {}
     for name, path in paths.items():
         deps: set[str] = set()
-        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        for node in ast.walk(_tree(path)):
             if isinstance(node, ast.Import):
                 deps.update(a.name for a in node.names)
             elif isinstance(node, ast.ImportFrom) and node.module:
@@ -154,7 +161,7 @@ def _own_names(tree: ast.Module) -> set[str]:
 def test_no_private_attribute_of_another_module(path: Path) -> None:
     """``obj._name`` only where ``_name`` belongs to this module: a module never reads or sets
     what another module keeps private (the controller's parts, the plant, a motion)."""
-    tree = ast.parse(path.read_text(), filename=str(path))
+    tree = _tree(path)
     own = _own_names(tree)
     foreign = [
         f"line {node.lineno}: {ast.unparse(node)}"
