@@ -10,6 +10,7 @@ from collections.abc import Iterator
 import pytest
 
 from tests.e2e.conftest import Robot, start_robot, stop_robot
+from tests.support.rtde import RtdeClient
 
 pytestmark = pytest.mark.e2e
 
@@ -38,21 +39,27 @@ def test_movel_path_with_blends_passes_the_corners_without_stopping(arm: Robot) 
             [p0[0], p0[1] - 0.08, p0[2], *p0[3:]],
         ]
         path = [[*corners[0], v, a, blend], [*corners[1], v, a, blend], [*corners[2], v, a, 0.0]]
-        samples: list[tuple[list[float], list[float]]] = []
+        # every frame of the robot's own 500 Hz stream, read on a socket of its own: the kernel
+        # keeps the frames while this process waits for a core, so a loaded machine leaves no
+        # hole in the path (a thread polling ur_rtde's latest pose would skip the corners then)
+        stream = RtdeClient(arm.host).subscribe(["actual_TCP_pose", "actual_TCP_speed"])
+        samples: list[tuple[tuple[float, ...], tuple[float, ...]]] = []
         done = threading.Event()
 
         def sample() -> None:
             while not done.is_set():
-                samples.append((r.getActualTCPPose(), r.getActualTCPSpeed()))
-                time.sleep(0.004)
+                d = stream.data()
+                samples.append((d["actual_TCP_pose"], d["actual_TCP_speed"]))
 
         t = threading.Thread(target=sample)
         t.start()
         try:
             assert c.moveL(path)
         finally:
+            time.sleep(0.05)  # the frames of the move's last ticks
             done.set()
             t.join()
+            stream.close()
         end = r.getActualTCPPose()
         assert math.dist(end[:3], corners[2][:3]) < 1e-3
         for corner in corners[:2]:

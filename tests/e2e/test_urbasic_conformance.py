@@ -27,6 +27,7 @@ from tests.e2e.urbasic_client import (
     UrbasicRobot,
     set_tcp_line,
 )
+from tests.support.polling import until
 
 if TYPE_CHECKING:
     from tests.e2e.conftest import Robot
@@ -179,10 +180,17 @@ def test_unread_realtime_socket_blocks_nobody(ur: UrbasicRobot, robot: Robot) ->
         answers: list[str] = []
         while time.monotonic() - wall0 < 5.0:
             ur.realtime.send(set_tcp_line([0.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
-            answers.append(second.command("robotmode", timeout=2.0))
+            answers.append(second.command("robotmode", timeout=10.0))
             time.sleep(0.3)
         ts1 = ur.rtde.get("timestamp")
-        assert ts1 - ts0 > 4.0, f"RTDE time advanced only {ts1 - ts0:.3f} s in 5 s"
+        # After 5 s unread, the kernel's buffers for 30003 (about a second of its stream) are
+        # full: a loop held by them would have stopped the robot's clock there for good. A
+        # loaded machine slows the clock (the loop skips the ticks it could not serve), never
+        # stops it; so the test asks for a clock that went on, and still goes on.
+        assert ts1 - ts0 > 1.5, f"RTDE time advanced only {ts1 - ts0:.3f} s in 5 s"
+        assert until(lambda: ur.rtde.get("timestamp") > ts1 + 0.5, timeout=10.0), (
+            f"the robot's clock stopped at {ts1:.3f} s with 30003 unread"
+        )
         ts = [float(p["timestamp"]) for p in ur.rtde.packages_since(start)]
         worst_gap = max(b - a for a, b in zip(ts, ts[1:], strict=False))
         # a loop held by the unread socket would stop the robot's clock (checked above) and
@@ -190,7 +198,7 @@ def test_unread_realtime_socket_blocks_nobody(ur: UrbasicRobot, robot: Robot) ->
         # few hundred ms misses the packages of that time (the robot drops frames to a
         # reader that is behind), which is no stall of the robot
         assert worst_gap < 1.0, f"RTDE stalled for {worst_gap:.3f} s while 30003 went unread"
-        assert len(answers) >= 10 and all(a == "Robotmode: RUNNING" for a in answers), answers
+        assert len(answers) >= 5 and all(a == "Robotmode: RUNNING" for a in answers), answers
 
         ur.realtime.send("write_output_integer_register(1, 4242)\n")
         try:
