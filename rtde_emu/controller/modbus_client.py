@@ -152,11 +152,29 @@ class Signal:
     connection_error: int = 4  # CONN_NOT_YET until the unit's first answer
     last_valid: float = field(default_factory=time.monotonic)
     next_due: float = 0.0
+    requested_at: float = 0.0  # the last read or write the program asked for (monotonic)
     polled_once: bool = False
     refresh: bool = False
     input_action: str = "default"
     runstate: int = 0
     final: bool = False  # written once more (its run-state value), then removed
+
+    def invalid_for(self, now: float) -> float | None:
+        """How long the signal has gone without the valid answer it should have had, for its
+        watchdog; None when no answer is awaited.
+
+        A signal updated cyclically awaits one every cycle: the time since its last valid
+        answer. One without cyclic updates (update frequency 0) is read once and then when the
+        program writes or reconfigures it; between those it awaits nothing (the manual's
+        watchdog guards the updates, and there are none), and a new request is awaited from
+        the time it was made. Without this a program that reads such a signal once and works
+        on for longer than the watchdog (2 s) was stopped by it.
+        """
+        if self.frequency > 0:
+            return now - self.last_valid
+        if self.next_due == float("inf"):
+            return None
+        return now - max(self.last_valid, self.requested_at)
 
     @property
     def is_bits(self) -> bool:
@@ -224,6 +242,7 @@ class ModbusClient:
             s = self.get(name)
             s.output = values
             s.next_due = 0.0
+            s.requested_at = time.monotonic()
         self._wake.set()
 
     def configure(self, name: str, **settings: object) -> None:
@@ -232,6 +251,7 @@ class ModbusClient:
             for key, value in settings.items():
                 setattr(s, key, value)
             s.next_due = 0.0
+            s.requested_at = time.monotonic()
         self._wake.set()
 
     def custom_command(self, host: str, slave: int, function: int, data: bytes) -> None:
@@ -246,6 +266,7 @@ class ModbusClient:
             for s in self._signals.values():
                 if s.host == host:
                     s.next_due = 0.0
+                    s.requested_at = time.monotonic()
         self._wake.set()
 
     def connected(self, host: str) -> bool:

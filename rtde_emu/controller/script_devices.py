@@ -176,12 +176,13 @@ class Devices:
     def _modbus_watchdog(self) -> None:
         now = time.monotonic()
         for s in self.modbus.signals():
-            if s.watchdog > 0 and now - s.last_valid > s.watchdog:
+            invalid = s.invalid_for(now) if s.watchdog > 0 else None
+            if invalid is not None and invalid > s.watchdog:
                 c = self._c
                 c.publish(
                     MessageKind.RUNTIME_EXCEPTION,
                     f"Modbus signal {s.name}: no valid answer from {s.host} for "
-                    f"{now - s.last_valid:.1f} s (watchdog {s.watchdog:g} s)",
+                    f"{invalid:.1f} s (watchdog {s.watchdog:g} s)",
                     level=3,
                 )
                 c.end_program("modbus watchdog")

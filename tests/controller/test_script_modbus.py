@@ -119,6 +119,27 @@ def test_device_errors_are_reported_and_an_unreachable_unit_trips_the_watchdog()
     assert c.snapshot().output_int_registers[:2] == (1, 0)  # connection error, stopped early
 
 
+def test_a_signal_without_cyclic_updates_is_not_watched_between_requests() -> None:
+    with modbus_unit() as unit:
+        unit.set(3, 12000, [3])
+        c = start_program(
+            f"""
+            modbus_add_signal("{unit.host}", 255, 12000, 3, "NMOD")
+            modbus_set_signal_update_frequency("NMOD", 0)
+            modbus_set_signal_watchdog("NMOD", 0.3)
+            while modbus_get_error("NMOD") != 0:
+              sleep(0.02)
+            end
+            write_output_integer_register(0, modbus_get_signal_status("NMOD"))
+            sleep(1.0)
+            write_output_integer_register(1, 1)
+            """,
+            modbus_port=unit.port,
+        )
+        assert run_real_time(c) == []  # read once, then nothing awaited: no watchdog stop
+        assert c.snapshot().output_int_registers[:2] == (3, 1)
+
+
 def test_remote_units_are_refused_with_a_runtime_error() -> None:
     c = start_program('modbus_add_signal("192.0.2.10", 255, 0, 0, "X")\n')
     errors = run_real_time(c)
