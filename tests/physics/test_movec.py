@@ -93,7 +93,9 @@ def test_movec_mode_1_keeps_the_orientation_relative_to_the_tangent() -> None:
         # the tool's attitude seen from the rotating radial frame is constant
         swept = math.atan2(float(np.cross(e1, radial)[2]), float(e1 @ radial))
         rz = pose_to_matrix((0, 0, 0, 0, 0, swept))[:3, :3]
-        assert t[:3, :3] == pytest.approx(rz @ r0, abs=1e-9)
+        # within the knots' tolerance (planned.SPAN_Q_TOLERANCE, 1e-8 rad per joint): the
+        # ticks between knots follow the exact IK to that, not to the last bit
+        assert t[:3, :3] == pytest.approx(rz @ r0, abs=1e-8)
 
 
 def test_collinear_points_are_refused() -> None:

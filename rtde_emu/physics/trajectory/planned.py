@@ -8,13 +8,28 @@ returns the joint setpoint there.
   max-norm 1, so ``s`` is the leading joint's travel), or a 6-DOF Ruckig trajectory when it
   started with a sideways velocity.
 * :class:`LinearMotion` (movel, movep, stopl; movec on an arc): the TCP pose along the path,
-  IK every tick nearest the previous setpoint (a jump or an IK failure raises ``MotionError``:
-  the motion keeps its last good setpoint and never hands out NaN), joint speeds from the
-  Jacobian.
+  IK nearest the previous setpoint (a jump or an IK failure raises ``MotionError``: the motion
+  keeps its last good setpoint and never hands out NaN), joint speeds from the Jacobian.
 
-``stop(a)`` (stopj / stopl) replaces the remaining profile by one that brings the path speed to
-zero at ``a`` along the same path (``profiles.stop_along``); the speed slider ``speed_scale``
-scales time (``motion``).
+*Knots along the path.* The joints of a tool-space path are a smooth function ``q(s)`` of the
+path parameter alone (the profile ``s(t)`` carries the timing, with its corners). So the IK
+and the Jacobian run at knots along the path, and the ticks between two knots take ``q(s)``
+and ``dq/ds`` from the cubic Hermite curve through the knots' joints and joint derivatives, at
+the ``s`` of the profile. The first span is ``KNOT_SPACING`` wide (10 mm, or 0.01 rad when the
+rotation leads); each span is checked at its middle against the exact IK and Jacobian there
+(the curve's error grows as ``u^2 (1 - u)^2``, largest in the middle). A span whose middle is
+off by more than ``SPAN_Q_TOLERANCE`` (1e-8 rad, 10 nm at a metre from the joint) or
+``SPAN_DQ_TOLERANCE`` is halved, up to ``SPAN_HALVINGS`` times; the next span starts at the
+width that held, twice that where the error left a wide margin (up to ``MAX_KNOT_SPACING``).
+The spans are made ahead, one knot per tick at most (start, end, middle), so no tick pays for
+more than one IK beyond its own setpoint. A tick with no span made (the first ticks of a
+move, after a blend's ``follow``) and a stretch where no span holds (a singularity, a branch
+change, a joint limit, an unreachable pose ahead) solve the exact IK tick by tick, with its
+errors at the tick where they happen. The last tick lands on the goal joints.
+tests/physics/test_knots.py holds every arm, in the ramps and at cruise, to 2e-8 rad of the
+exact IK (up to 1e-8 rad seen) and 1e-5 rad/s of the exact joint speeds (up to 3e-6 seen in
+blends); the TCP stays within a few nanometres of the path. A tick between knots costs a few
+float operations per joint instead of an IK and a 6x6 solve (bench/headroom.py, target 1).
 """
 
 from __future__ import annotations
@@ -33,6 +48,18 @@ from rtde_emu.physics.trajectory.motion import TICK, MotionError, Setpoint, Vec,
 from rtde_emu.physics.trajectory.profiles import REST, Profile, Segment, stop_along
 
 _INF = math.inf
+KNOT_SPACING = 0.01
+"""Path length between the first two knots of a linear move [m, or rad when the rotation
+leads]; later spans are as wide as the last one that held, or twice that (up to
+``MAX_KNOT_SPACING``) where its error was far below the tolerances."""
+MAX_KNOT_SPACING = 0.04
+SPAN_Q_TOLERANCE = 1e-8
+"""Largest joint error [rad] a span's curve may have at its middle against the exact IK (10 nm
+at a metre from the joint)."""
+SPAN_DQ_TOLERANCE = 1e-7
+"""Largest error of ``dq/ds`` [rad per path unit] at a span's middle (at 1 m/s: 1e-7 rad/s)."""
+SPAN_HALVINGS = 4
+"""Times a span that misses the tolerances is halved before the ticks solve it one by one."""
 
 
 class _PlannedMotion:
@@ -196,6 +223,12 @@ class LinearMotion(_PlannedMotion):
             self._k2_r0 = k @ self._k_r0
         self._pose_template = np.eye(4)
         self._twist_unit = np.concatenate([dp, dw]) / length if length > 0.0 else np.zeros(6)
+        self._span: _Span | None = None  # the knots around the setpoint (module docstring)
+        self._next: _Span | None = None  # the span after it, made ahead
+        self._draft: _Draft | None = None  # the next span being made, a knot a tick
+        self._s = 0.0  # path parameter of the last setpoint
+        self._exact_until = 0.0  # the ticks solve one by one up to here
+        self._width = KNOT_SPACING  # of the last span that held
 
     @property
     def length(self) -> float:
@@ -265,7 +298,11 @@ class LinearMotion(_PlannedMotion):
         """Advance by ``dt * speed_scale``; raise MotionError on IK failure or a joint jump."""
         scale = self.speed_scale
         t_new = min(self._t + dt * scale, self.duration)
-        out = self._solve(t_new, dt, scale, commit=True)
+        out = self._between_knots(t_new, dt, scale) if dt > 0.0 else None
+        if out is None:
+            out = self._solve(t_new, dt, scale, commit=True)
+        if self._t > 0.0:  # not on the move's first tick, which takes the plan
+            self._draft_step()
         self._t = t_new
         return out
 
@@ -277,6 +314,104 @@ class LinearMotion(_PlannedMotion):
         self._t = min(max(t, 0.0), self.duration)
         self._q = np.asarray(q, dtype=np.float64).copy()
         self._qd = np.asarray(qd, dtype=np.float64).copy()
+        self._s = self._seg.at(self._t)[0]
+        # q need not lie on this path: the next span starts from its IK
+        self._span = self._next = self._draft = None
+
+    def _knot(self, s: float, q_near: Vec) -> tuple[Vec, Vec] | None:
+        """The exact joints at path parameter ``s`` (IK nearest ``q_near``) and ``dq/ds``."""
+        q = ik_nearest(self._model, self.pose_matrix(s), q_near, self._tcp)
+        if q is None:
+            return None
+        try:
+            dq = np.linalg.solve(jacobian(self._model, q, self._tcp), self.unit_twist(s))
+        except np.linalg.LinAlgError:
+            return None
+        return q, cast(Vec, dq)
+
+    def _draft_step(self) -> None:
+        """One knot (at most) of the span that comes after the current one (module docstring:
+        the tick that needs a span finds it made by the ticks before)."""
+        if self._next is not None or self._len == 0.0:
+            return
+        d = self._draft
+        if d is None:
+            span = self._span
+            if span is not None:
+                if span.s_b >= self._len - 1e-9:
+                    return  # the last span: the motion ends on it
+                d = self._draft = _Draft(span.s_b, span.q_b, span.dq_b, self._width)
+            else:
+                if self._s < self._exact_until or self._t >= self.duration:
+                    return
+                knot_a = self._knot(self._s, self._q)  # the setpoint's own s: its exact IK
+                if knot_a is None:
+                    self._exact_until = self._s + KNOT_SPACING
+                    return
+                self._draft = _Draft(self._s, *knot_a, self._width)
+                return
+        s_b = min(d.s_a + d.width, self._len)
+        if d.knot_b is None:
+            if s_b - d.s_a < 1e-9 or (knot_b := self._knot(s_b, d.q_a)) is None:
+                self._give_up(d)
+                return
+            d.knot_b = knot_b
+            return
+        span = _Span(d.s_a, s_b, d.q_a, d.dq_a, *d.knot_b)
+        s_m = 0.5 * (d.s_a + s_b)
+        middle = self._knot(s_m, d.q_a)
+        worst = math.inf
+        if middle is not None:
+            q_m, dq_m = span.at(s_m)
+            worst = max(
+                float(np.max(np.abs(q_m - middle[0]))) / SPAN_Q_TOLERANCE,
+                float(np.max(np.abs(dq_m - middle[1]))) / SPAN_DQ_TOLERANCE,
+            )
+        if worst <= 1.0:
+            # the error grows as the width to the fourth: the next one twice as wide where
+            # that would still hold with a margin
+            self._width = min(2.0 * d.width, MAX_KNOT_SPACING) if worst < 1 / 32 else d.width
+            self._next, self._draft = span, None
+        elif d.halvings < SPAN_HALVINGS:
+            d.width *= 0.5
+            d.halvings += 1
+            d.knot_b = None
+        else:
+            self._give_up(d)
+
+    def _give_up(self, d: _Draft) -> None:
+        """No span from ``d``: the ticks solve one by one for a knot spacing beyond it."""
+        self._draft = None
+        self._exact_until = d.s_a + KNOT_SPACING
+
+    def _between_knots(self, t: float, dt: float, scale: float) -> Setpoint | None:
+        """The setpoint at motion time ``t`` from the span around its ``s``, or None: the
+        tick solves it exactly (the last tick, no span made yet, a path the spans cannot
+        follow)."""
+        if t >= self.duration or self._len == 0.0:
+            return None
+        s, sd, _ = self._seg.at(t)
+        span = self._span
+        if span is None or s > span.s_b:
+            span, self._next = self._next, None
+            self._span = span
+            if span is None:
+                return None  # not made yet: the draft goes on
+            if not span.s_a <= s <= span.s_b:
+                # the path ran past the span made ahead: start again from this tick's setpoint
+                self._span = self._draft = None
+                return None
+        elif s < span.s_a:
+            return None
+        q, dq = span.at(s)
+        if jumping_joint(self._q, q, self._qd_max, dt) is not None:
+            self._span = self._next = self._draft = None
+            self._exact_until = s + KNOT_SPACING
+            return None  # the exact solve of this tick reports it
+        qd = dq * (sd * scale) if sd != 0.0 else np.zeros(6)
+        qdd = (qd - self._qd) / dt
+        self._q, self._qd, self._s = q, qd, s
+        return q.copy(), qd, qdd
 
     def _solve(self, t: float, dt: float, scale: float, *, commit: bool) -> Setpoint:
         s, sd, _ = self._seg.at(t)
@@ -304,7 +439,7 @@ class LinearMotion(_PlannedMotion):
                 qd = (q - self._q) / dt if dt > 0.0 else np.zeros(6)
         qdd = (qd - self._qd) / dt if dt > 0.0 else np.zeros(6)
         if commit:
-            self._q, self._qd = q, qd
+            self._q, self._qd, self._s = q, qd, s
         return q.copy(), qd, qdd
 
     def stop(self, a: float) -> None:
@@ -314,6 +449,47 @@ class LinearMotion(_PlannedMotion):
             return
         s, sd, _ = self._seg.at(self._t)
         self._stop_from(s, sd, a * self._unit_accel, "stopl")
+
+
+class _Draft:
+    """A span being made: its start knot, its width, and its end knot once solved."""
+
+    __slots__ = ("dq_a", "halvings", "knot_b", "q_a", "s_a", "width")
+
+    def __init__(self, s_a: float, q_a: Vec, dq_a: Vec, width: float) -> None:
+        self.s_a, self.q_a, self.dq_a, self.width = s_a, q_a, dq_a, width
+        self.knot_b: tuple[Vec, Vec] | None = None
+        self.halvings = 0
+
+
+class _Span:
+    """The cubic Hermite curve ``q(s)`` between two knots of a path: each knot's joints and
+    ``dq/ds``, as ``q = c0 + u (c1 + u (c2 + u c3))`` with ``u = (s - s_a) / (s_b - s_a)``."""
+
+    __slots__ = ("_rows", "dq_b", "q_b", "s_a", "s_b")
+
+    def __init__(self, s_a: float, s_b: float, q_a: Vec, dq_a: Vec, q_b: Vec, dq_b: Vec) -> None:
+        self.s_a, self.s_b, self.q_b, self.dq_b = s_a, s_b, q_b, dq_b
+        w = s_b - s_a
+        m_a, m_b = w * dq_a, w * dq_b
+        c2 = 3.0 * (q_b - q_a) - 2.0 * m_a - m_b
+        c3 = 2.0 * (q_a - q_b) + m_a + m_b
+        # per joint, in floats (a tick evaluates it: six joints in floats cost a third of
+        # the seven numpy operations on six-vectors): q's four and dq/ds's three coefficients
+        self._rows = list(
+            zip(
+                *(v.tolist() for v in (q_a, m_a, c2, c3, m_a / w, (2.0 / w) * c2, (3.0 / w) * c3)),
+                strict=True,
+            )
+        )
+
+    def at(self, s: float) -> tuple[Vec, Vec]:
+        """``q(s)`` and ``dq/ds`` on the curve."""
+        u = (s - self.s_a) / (self.s_b - self.s_a)
+        rows = self._rows
+        q = [c0 + u * (c1 + u * (c2 + u * c3)) for c0, c1, c2, c3, _, _, _ in rows]
+        dq = [d1 + u * (d2 + u * d3) for _, _, _, _, d1, d2, d3 in rows]
+        return np.array(q), np.array(dq)
 
 
 __all__ = ["JointMotion", "LinearMotion"]

@@ -1,0 +1,107 @@
+"""A linear move between its knots (physics/trajectory/planned.py): every tick's setpoint is
+the exact IK of the path to within the stated tolerance, in the acceleration ramp and at
+cruise speed, for every arm, and the exact IK runs only at the knots."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rtde_emu.physics import kinematics as kin
+from rtde_emu.physics.robots import MODELS
+from rtde_emu.physics.trajectory import plan_movel, planned
+
+ARMS = ["ur3e", "ur5e", "ur10", "ur16e", "ur20"]
+HOME = np.array([0.3, -1.4, 1.6, -1.8, -1.57, 0.2])
+TCP = (0.01, 0.02, 0.15, 0.0, 0.0, 0.3)
+
+
+def goal_from(arm: str, dp: tuple[float, float, float], dw: float) -> list[float]:
+    start = kin.fk_tcp(MODELS[arm], HOME, TCP)
+    goal = kin.pose_to_matrix(start)
+    goal[:3, 3] += dp
+    goal[:3, :3] = kin.rotvec_to_matrix((dw, 0.0, 0.0)) @ goal[:3, :3]
+    return list(kin.matrix_to_pose(goal))
+
+
+def exact(motion: planned.LinearMotion, arm: str, q_near: np.ndarray) -> np.ndarray:
+    """The tick-by-tick solve's setpoint at the motion's clock: the IK nearest the last one."""
+    s = motion.segment.at(motion.elapsed)[0]
+    q = kin.ik_nearest(MODELS[arm], motion.pose_matrix(s), q_near, TCP)
+    assert q is not None
+    return q
+
+
+@pytest.mark.parametrize("arm", ARMS)
+def test_every_tick_follows_the_exact_ik_in_the_ramp_and_at_cruise(arm: str) -> None:
+    model = MODELS[arm]
+    motion = plan_movel(model, HOME, goal_from(arm, (0.12, -0.05, 0.06), 0.15), 1.2, 0.25, 0, TCP)
+    q_exact = HOME.copy()
+    worst = {"ramp": 0.0, "cruise": 0.0}
+    worst_qd = {"ramp": 0.0, "cruise": 0.0}
+    while not motion.done:
+        q, qd, _ = motion.step()
+        s, sd, sdd = motion.segment.at(motion.elapsed)
+        if motion.done:
+            break
+        q_exact = exact(motion, arm, q_exact)
+        twist = motion.unit_twist(s) * sd
+        qd_exact = np.linalg.solve(kin.jacobian(model, q_exact, TCP), twist)
+        phase = "ramp" if sdd != 0.0 else "cruise"
+        worst[phase] = max(worst[phase], float(np.max(np.abs(q - q_exact))))
+        worst_qd[phase] = max(worst_qd[phase], float(np.max(np.abs(qd - qd_exact))))
+    for phase in ("ramp", "cruise"):
+        # the stated tolerance, with room for where the curve's error peaks off its middle
+        assert worst[phase] < 2 * planned.SPAN_Q_TOLERANCE, (phase, worst)
+        assert worst_qd[phase] < 1e-5, (phase, worst_qd)  # rad/s
+    assert worst["ramp"] > 0.0 or worst["cruise"] > 0.0, "no tick came from the knots"
+
+
+@pytest.mark.parametrize("arm", ["ur3e", "ur20"])
+def test_the_exact_ik_runs_at_the_knots_only(arm: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    model = MODELS[arm]
+    motion = plan_movel(model, HOME, goal_from(arm, (0.12, -0.05, 0.06), 0.15), 1.2, 0.25, 0, TCP)
+    solves = 0
+    real = planned.ik_nearest
+
+    def counted(*args: object, **kwargs: object) -> object:
+        nonlocal solves
+        solves += 1
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(planned, "ik_nearest", counted)
+    ticks = 0
+    while not motion.done:
+        motion.step()
+        ticks += 1
+    assert ticks > 300
+    assert solves < ticks / 3, f"{solves} IK solves in {ticks} ticks"
+
+
+def test_a_stop_on_the_way_stays_on_the_path_and_ends_still() -> None:
+    model = MODELS["ur5e"]
+    motion = plan_movel(model, HOME, goal_from("ur5e", (0.2, 0.0, 0.0), 0.0), 1.2, 0.5, 0, TCP)
+    for _ in range(150):
+        motion.step()
+    motion.stop(2.0)  # stopl: the rest of the profile decelerates along the same line
+    q_exact = motion.q
+    while not motion.done:
+        q, qd, _ = motion.step()
+        if not motion.done:
+            q_exact = exact(motion, "ur5e", q_exact)
+            assert np.max(np.abs(q - q_exact)) < 2 * planned.SPAN_Q_TOLERANCE
+    assert np.all(qd == 0.0)
+
+
+def test_the_speed_slider_keeps_the_ticks_on_the_path() -> None:
+    model = MODELS["ur10"]
+    motion = plan_movel(model, HOME, goal_from("ur10", (0.0, 0.15, -0.05), 0.1), 1.2, 0.25, 0, TCP)
+    q_exact = HOME.copy()
+    n = 0
+    while not motion.done:
+        motion.speed_scale = 0.3 if (n // 40) % 2 else 1.0
+        q, _, _ = motion.step()
+        n += 1
+        if not motion.done:
+            q_exact = exact(motion, "ur10", q_exact)
+            assert np.max(np.abs(q - q_exact)) < 2 * planned.SPAN_Q_TOLERANCE
