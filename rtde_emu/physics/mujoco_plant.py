@@ -48,6 +48,16 @@ a different joint setpoint or one with speed, a different gripper target or forc
 or :meth:`wake` (for code that writes ``data`` itself, such as MuJoCo's viewer). Asleep, a
 tick costs a few microseconds instead of two physics steps.
 
+*Objects at rest sleep while the arm moves.* The plant turns on MuJoCo's island sleeping
+(``mjENBL_SLEEP``, at MuJoCo's default ``sleep_tolerance``): a free object that has come to
+rest (the cube on the table) stops being integrated and collided until something wakes it:
+a contact with an awake body (the fingers, the arm, another object), a force applied to it,
+or its position written (a reset). The arm, being actuated, never sleeps this way. A moving
+arm's physics steps then cost what its own contacts cost: about 40-130 us less per tick in
+the default scene (bench/headroom.py, target 1). A cell's shared world (several arms) keeps
+every tree awake: MuJoCo 4.0.1 stops with "mju_makeFrame: xaxis of contact frame undefined"
+in the forward pass of such a world with sleeping on.
+
 *Warnings are errors.* After each tick the plant reads MuJoCo's warning counters
 (``data.warning[...].number``); any non-zero counter raises :class:`PhysicsError` naming it.
 The plant stays broken until :meth:`MujocoPlant.reset`, which also clears the counters.
@@ -187,6 +197,8 @@ class MujocoPlant:
         self._m = model
         self._d = data
         self._h = float(model.opt.timestep)
+        if shared is None:  # module docstring; a cell's world keeps every tree awake
+            model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
         joint_names = [prefix + n for n in ARM_JOINT_NAMES]
         finger_names = [prefix + n for n in FINGER_JOINT_NAMES]
 

@@ -198,6 +198,35 @@ def test_gripper_stops_on_the_cube_holds_it_while_lifting_and_releases_it(
     assert plant.body_poses()["cube"][2] == pytest.approx(z, abs=0.001)  # back on the table
 
 
+def test_a_cube_that_came_to_rest_while_the_arm_moved_is_still_grasped_and_lifted(
+    mujoco_plant: MujocoPlant,
+) -> None:
+    # While the arm moves, the resting cube sleeps in MuJoCo's islands (no integration, no
+    # collision of its own); the fingers' contact must wake it as if it had never slept.
+    plant = mujoco_plant
+    x, y, z = CUBE_XYZ
+    start = [-math.pi / 2, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0]
+    q_grasp = _ik_flange(_tool_down_at(x, y, 0.004), start)
+    q_above = _ik_flange(_tool_down_at(x, y, 0.104), q_grasp)
+    plant.reset(q_above)
+    for i in range(1, 501):  # down 100 mm in 1 s, around the cube: the arm moves all along
+        s = i / 500
+        plant.set_joint_target(q_above + s * (q_grasp - q_above), (q_grasp - q_above), ZERO)
+        plant.step_tick()
+    d = plant._d  # the state the test is about
+    assert d.ntree_awake < plant._m.ntree, "the resting cube did not sleep"
+    plant.set_gripper_target(0.0, 0.05, 50.0)
+    _hold(plant, q_grasp, 400)
+    assert plant.gripper().blocked
+    assert plant.gripper().width_m == pytest.approx(0.030, abs=0.002)
+    for i in range(1, 501):
+        s = i / 500
+        plant.set_joint_target(q_grasp + s * (q_above - q_grasp), (q_above - q_grasp), ZERO)
+        plant.step_tick()
+    _hold(plant, q_above, 100)
+    assert plant.body_poses()["cube"][2] == pytest.approx(z + 0.100, abs=0.003)
+
+
 def test_kinematic_plant_has_no_objects_and_never_blocks() -> None:
     plant = KinematicPlant()
     plant.reset(HOME, gripper_width_m=0.03)
