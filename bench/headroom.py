@@ -458,35 +458,65 @@ def first_frame_s(host: str, opened_at: float, limit_s: float = 30.0) -> float:
 # ---------------------------------------------------------------------------------------------
 
 
-def tick_costs(samples: int) -> dict[str, float]:
-    """Target 1, in this process: Controller.tick() at rest and during a movel (microseconds)."""
+def tick_costs(samples: int, rounds: int = 5) -> dict[str, float]:
+    """Target 1, in this process: Controller.tick() at rest and during a movel (microseconds),
+    and the movel tick of the reference in the same run: every tick solving the exact IK, the
+    resting cube never asleep (``planned.KNOTS`` and ``mujoco_plant.OBJECT_SLEEP`` off, the
+    tick before both). The two movel loops run side by side, ``rounds`` chunks each in turn."""
     from rtde_emu.app import build_controller, build_plant
     from rtde_emu.config import Config
+    from rtde_emu.physics import mujoco_plant
+    from rtde_emu.physics.trajectory import planned
 
-    cfg = Config()
-    c = build_controller(cfg, build_plant(cfg))
+    def build(reference: bool) -> Any:
+        mujoco_plant.OBJECT_SLEEP = not reference
+        try:
+            cfg = Config()
+            return build_controller(cfg, build_plant(cfg))
+        finally:
+            mujoco_plant.OBJECT_SLEEP = True
 
-    def measure(n: int) -> list[float]:
+    c, ref = build(False), build(True)
+
+    def measure(ctrl: Any, n: int, reference: bool = False) -> list[float]:
         out = []
         pc = time.perf_counter_ns
-        for _ in range(n):
-            t = pc()
-            c.tick()
-            out.append((pc() - t) / 1e3)
-        return sorted(out)
+        planned.KNOTS = not reference
+        try:
+            for _ in range(n):
+                t = pc()
+                ctrl.tick()
+                out.append((pc() - t) / 1e3)
+        finally:
+            planned.KNOTS = True
+        return out
 
-    c.run_for(1.0)  # settle: the plant reaches rest
-    rest = measure(samples)
-    c.load_script(MOVEL_LOOP)
+    for ctrl in (c, ref):
+        ctrl.run_for(1.0)  # settle: the plant reaches rest
+    rest = sorted(measure(c, samples))
+    for ctrl in (c, ref):
+        ctrl.load_script(MOVEL_LOOP)
     c.run_for(0.1)
-    movel = measure(samples)
-    assert c.snapshot().runtime_state.name == "PLAYING", "the movel loop is not running"
+    measure(ref, 50, reference=True)
+    movel: list[float] = []
+    movel_ref: list[float] = []
+    for _ in range(rounds):
+        movel += measure(c, samples // rounds)
+        movel_ref += measure(ref, samples // rounds, reference=True)
+    for ctrl in (c, ref):
+        assert ctrl.snapshot().runtime_state.name == "PLAYING", "the movel loop is not running"
+    movel.sort()
+    movel_ref.sort()
     pct = lambda xs, p: xs[int(p * (len(xs) - 1))]  # noqa: E731
     return {
         "rest_median": statistics.median(rest),
         "rest_p99": pct(rest, 0.99),
         "movel_median": statistics.median(movel),
         "movel_p99": pct(movel, 0.99),
+        "movel_mean": statistics.fmean(movel),
+        "ref_median": statistics.median(movel_ref),
+        "ref_p99": pct(movel_ref, 0.99),
+        "ref_mean": statistics.fmean(movel_ref),
     }
 
 
@@ -756,7 +786,9 @@ def summary(res: dict[str, Any]) -> list[SummaryRow]:
     def tick(t: dict[str, float]) -> tuple[str, bool, str]:
         return (f"{t['movel_median']:.0f} / {t['movel_p99']:.0f} us",
                 t["movel_median"] <= 120 and t["movel_p99"] <= 300,
-                f"at rest {t['rest_median']:.0f} / {t['rest_p99']:.0f} us")  # fmt: skip
+                f"at rest {t['rest_median']:.0f} / {t['rest_p99']:.0f} us; exact IK every "
+                f"tick, cube awake {t['ref_median']:.0f} / {t['ref_p99']:.0f} us; mean "
+                f"{t['movel_mean'] / t['ref_mean']:.2f}x")  # fmt: skip
 
     def fleet(f: dict[str, Any]) -> tuple[str, bool, str]:
         closed = f", {f['closed']} closed" if f["closed"] else ""
@@ -857,6 +889,11 @@ def main() -> None:
                 t["movel_median"] <= 120),
             Row("1", "tick during movel, p99", f"{t['movel_p99']:.0f} us", "<= 300 us",
                 t["movel_p99"] <= 300),
+            Row("1", "reference movel tick (exact IK every tick, cube awake), median / p99",
+                f"{t['ref_median']:.0f} / {t['ref_p99']:.0f} us", "-", None),
+            Row("1", "movel tick, mean / the reference's mean",
+                f"{t['movel_mean']:.0f} / {t['ref_mean']:.0f} us = "
+                f"{t['movel_mean'] / t['ref_mean']:.2f}x", "-", None),
         ]  # fmt: skip
         print("target 1 done", flush=True)
     if 8 in only:

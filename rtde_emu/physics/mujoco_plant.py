@@ -124,6 +124,8 @@ _FINGER_CLOSURE_MAX = HANDE_STROKE_M / 2.0
 _BLOCKED_FORCE_FRACTION = 0.9  # of the force limit
 _BLOCKED_SPEED_M_S = 0.005  # a finger slower than this has stopped
 _BLOCKED_SHORT_M = 0.001  # ... and is this far short of its goal
+OBJECT_SLEEP = True
+"""False: free objects never sleep in MuJoCo's islands (bench/headroom.py's reference)."""
 SLEEP_SPEED = 1e-6
 """rad/s and m/s: every degree of freedom slower than this counts as at rest."""
 SLEEP_AFTER_TICKS = 25
@@ -197,7 +199,7 @@ class MujocoPlant:
         self._m = model
         self._d = data
         self._h = float(model.opt.timestep)
-        if shared is None:  # module docstring; a cell's world keeps every tree awake
+        if shared is None and OBJECT_SLEEP:  # module docstring; a cell's world stays awake
             model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
         joint_names = [prefix + n for n in ARM_JOINT_NAMES]
         finger_names = [prefix + n for n in FINGER_JOINT_NAMES]

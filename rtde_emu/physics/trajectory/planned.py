@@ -48,6 +48,8 @@ from rtde_emu.physics.trajectory.motion import TICK, MotionError, Setpoint, Vec,
 from rtde_emu.physics.trajectory.profiles import REST, Profile, Segment, stop_along
 
 _INF = math.inf
+KNOTS = True
+"""False: every tick of a linear move solves the exact IK (bench/headroom.py's reference)."""
 KNOT_SPACING = 0.01
 """Path length between the first two knots of a linear move [m, or rad when the rotation
 leads]; later spans are as wide as the last one that held, or twice that (up to
@@ -298,10 +300,11 @@ class LinearMotion(_PlannedMotion):
         """Advance by ``dt * speed_scale``; raise MotionError on IK failure or a joint jump."""
         scale = self.speed_scale
         t_new = min(self._t + dt * scale, self.duration)
-        out = self._between_knots(t_new, dt, scale) if dt > 0.0 else None
+        knots = KNOTS and dt > 0.0
+        out = self._between_knots(t_new, dt, scale) if knots else None
         if out is None:
             out = self._solve(t_new, dt, scale, commit=True)
-        if self._t > 0.0:  # not on the move's first tick, which takes the plan
+        if knots and self._t > 0.0:  # not on the move's first tick, which takes the plan
             self._draft_step()
         self._t = t_new
         return out
