@@ -161,14 +161,28 @@ def test_empty_gripper_closes_at_the_commanded_speed_and_opens_to_50_mm(plant: P
     assert not g.blocked
 
 
+def _cube_poses() -> tuple[np.ndarray, np.ndarray]:
+    """The open hand around the cube (fingertips 4 mm above the table), and 100 mm above."""
+    x, y, _ = CUBE_XYZ
+    start = [-math.pi / 2, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0]
+    q_grasp = _ik_flange(_tool_down_at(x, y, 0.004), start)
+    return q_grasp, _ik_flange(_tool_down_at(x, y, 0.104), q_grasp)
+
+
+def _travel(plant: Plant, q_from: np.ndarray, q_to: np.ndarray) -> None:
+    """From ``q_from`` to ``q_to`` along the joint-space line in 1 s, moving all along."""
+    for i in range(1, 501):
+        s = i / 500
+        plant.set_joint_target(q_from + s * (q_to - q_from), (q_to - q_from), ZERO)
+        plant.step_tick()
+
+
 def test_gripper_stops_on_the_cube_holds_it_while_lifting_and_releases_it(
     mujoco_plant: MujocoPlant,
 ) -> None:
     plant = mujoco_plant
     x, y, z = CUBE_XYZ
-    start = [-math.pi / 2, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0]
-    q_grasp = _ik_flange(_tool_down_at(x, y, 0.004), start)  # fingertips 4 mm above the table
-    q_lift = _ik_flange(_tool_down_at(x, y, 0.104), q_grasp)
+    q_grasp, q_lift = _cube_poses()
     plant.reset(q_grasp)  # open hand around the cube
     assert plant.body_poses()["cube"] == pytest.approx((x, y, z, 1.0, 0.0, 0.0, 0.0), abs=1e-9)
     assert plant.arm_collisions() == []
@@ -181,10 +195,7 @@ def test_gripper_stops_on_the_cube_holds_it_while_lifting_and_releases_it(
     assert g.force_n == pytest.approx(50.0, rel=0.05)
     assert plant.arm_collisions() == []  # pads on the cube are a grasp, not a collision
 
-    for i in range(1, 501):  # lift 100 mm in 1 s
-        s = i / 500
-        plant.set_joint_target(q_grasp + s * (q_lift - q_grasp), (q_lift - q_grasp), ZERO)
-        plant.step_tick()
+    _travel(plant, q_grasp, q_lift)  # lift 100 mm in 1 s
     _hold(plant, q_lift, 100)
     cube = plant.body_poses()["cube"]
     assert cube[2] == pytest.approx(z + 0.100, abs=0.003)
@@ -204,25 +215,17 @@ def test_a_cube_that_came_to_rest_while_the_arm_moved_is_still_grasped_and_lifte
     # While the arm moves, the resting cube sleeps in MuJoCo's islands (no integration, no
     # collision of its own); the fingers' contact must wake it as if it had never slept.
     plant = mujoco_plant
-    x, y, z = CUBE_XYZ
-    start = [-math.pi / 2, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0]
-    q_grasp = _ik_flange(_tool_down_at(x, y, 0.004), start)
-    q_above = _ik_flange(_tool_down_at(x, y, 0.104), q_grasp)
+    z = CUBE_XYZ[2]
+    q_grasp, q_above = _cube_poses()
     plant.reset(q_above)
-    for i in range(1, 501):  # down 100 mm in 1 s, around the cube: the arm moves all along
-        s = i / 500
-        plant.set_joint_target(q_above + s * (q_grasp - q_above), (q_grasp - q_above), ZERO)
-        plant.step_tick()
+    _travel(plant, q_above, q_grasp)  # down 100 mm around the cube: the arm moves all along
     d = plant._d  # the state the test is about
     assert d.ntree_awake < plant._m.ntree, "the resting cube did not sleep"
     plant.set_gripper_target(0.0, 0.05, 50.0)
     _hold(plant, q_grasp, 400)
     assert plant.gripper().blocked
     assert plant.gripper().width_m == pytest.approx(0.030, abs=0.002)
-    for i in range(1, 501):
-        s = i / 500
-        plant.set_joint_target(q_grasp + s * (q_above - q_grasp), (q_above - q_grasp), ZERO)
-        plant.step_tick()
+    _travel(plant, q_grasp, q_above)
     _hold(plant, q_above, 100)
     assert plant.body_poses()["cube"][2] == pytest.approx(z + 0.100, abs=0.003)
 
