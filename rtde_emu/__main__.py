@@ -18,6 +18,7 @@ from rtde_emu.app import run, run_cell
 from rtde_emu.config import DEFAULT_SCENE, Config, Ports, builtin_scenes, scene_path
 from rtde_emu.physics.robots import MODELS, robot_model
 from rtde_emu.physics.scene import CellArm
+from rtde_emu.server import output
 from rtde_emu.server.tools import ToolOptions
 from rtde_emu.state import SOFTWARE_VERSION
 
@@ -452,6 +453,7 @@ def cell_main(argv: list[str]) -> int:
 def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else argv
     if args[:1] == ["cell"]:
+        output.install()  # a long-running server: its output must never hold it
         sys.exit(cell_main(args[1:]))
     if args[:1] == ["fault"]:
         sys.exit(fault_main(args[1:]))
@@ -469,6 +471,7 @@ def main(argv: list[str] | None = None) -> None:
         from rtde_emu.plot import main as plot_main
 
         sys.exit(plot_main(args[1:]))
+    output.install()  # before logging takes sys.stderr: see server/output.py
     view = parse_view_options(args)
     tools = parse_tool_options(args)
     sys.exit(run(parse_args(args), viewer=view.viewer, camera=not view.no_camera, tools=tools))
