@@ -176,6 +176,12 @@ class Signal:
             return None
         return now - max(self.last_valid, self.requested_at)
 
+    def request(self) -> None:
+        """The program asked for a read or a write: the worker serves it next, and its answer
+        is awaited from now (:meth:`invalid_for`)."""
+        self.next_due = 0.0
+        self.requested_at = time.monotonic()
+
     @property
     def is_bits(self) -> bool:
         return self.kind in ("digital_input", "digital_output")
@@ -241,8 +247,7 @@ class ModbusClient:
         with self._lock:
             s = self.get(name)
             s.output = values
-            s.next_due = 0.0
-            s.requested_at = time.monotonic()
+            s.request()
         self._wake.set()
 
     def configure(self, name: str, **settings: object) -> None:
@@ -250,8 +255,7 @@ class ModbusClient:
             s = self.get(name)
             for key, value in settings.items():
                 setattr(s, key, value)
-            s.next_due = 0.0
-            s.requested_at = time.monotonic()
+            s.request()
         self._wake.set()
 
     def custom_command(self, host: str, slave: int, function: int, data: bytes) -> None:
@@ -265,8 +269,7 @@ class ModbusClient:
             self._resets.add(host)
             for s in self._signals.values():
                 if s.host == host:
-                    s.next_due = 0.0
-                    s.requested_at = time.monotonic()
+                    s.request()
         self._wake.set()
 
     def connected(self, host: str) -> bool:

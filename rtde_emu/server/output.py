@@ -51,10 +51,6 @@ class PumpedStream:
         self._thread = threading.Thread(target=self._run, name=f"output-{name}", daemon=True)
         self._thread.start()
 
-    @property
-    def real(self) -> TextIO:
-        return self._real
-
     def write(self, text: str) -> int:
         if not text:
             return 0
@@ -68,6 +64,7 @@ class PumpedStream:
         return len(text)
 
     def writelines(self, lines: Any) -> None:
+        # here, not the real stream's (``__getattr__``): that one would block
         for line in lines:
             self.write(line)
 
