@@ -473,6 +473,10 @@ class ModbusClient:
                 s.next_due = now + period
             if s.output is not None and period is None and connection == 0:
                 s.next_due = float("inf")
+            if s.requested_at > now:
+                # asked for while this exchange was under way (a write while a read was on
+                # the wire): served next, not a period later, when the program may be gone
+                s.next_due = 0.0
 
     def _send_custom(self, host: str, slave: int, function: int, data: bytes) -> None:
         link = self._link(host, socket.AF_INET6 if ":" in host else socket.AF_INET)
