@@ -20,16 +20,24 @@ the free camera of the scene's ``<visual><global>`` settings. Image types follow
 vision server: ``color`` (RGB), ``edges`` (binary edge map) and ``magnitude`` (gradient
 magnitude), the last two as greyscale.
 
-Shadows and reflections are switched off: with them Mesa renders about four times slower.
+Shadows and reflections are switched off: with them Mesa renders about four times slower (and
+without shadows the render context needs no shadow map).
 One GL context and one render context serve every image size (a viewport of the offscreen
 buffer); each further context would cost ~100 MB and ~0.4 s. A 640x480 frame takes ~12 ms
-with Mesa's llvmpipe on two cores.
+with Mesa's llvmpipe on two cores; the first one ~60 ms (llvmpipe compiles its shaders then),
+so :meth:`SceneRenderer.warm_up` draws one before any is asked for.
+
+NumPy and MuJoCo are imported where drawing starts, not with this module: the HTTP process
+reads its constants (:data:`GL_BACKENDS`, :data:`IMAGE_TYPES`) and draws nothing itself.
 """
 
 from __future__ import annotations
 
-import numpy as np
-from numpy.typing import NDArray
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
 
 __all__ = [
     "GL_BACKENDS",
@@ -100,6 +108,9 @@ class SceneRenderer:
         vis.offwidth = max(int(vis.offwidth), max_width)
         vis.offheight = max(int(vis.offheight), max_height)
         m.vis.quality.offsamples = 0  # no multisampling: faster in software GL
+        # no shadow map either (shadows are off, below): the render context would otherwise
+        # allocate and clear a 4096x4096 depth texture, 65 MB and 60-80 ms of the worker's start
+        m.vis.quality.shadowsize = 0
         self._data = mujoco.MjData(m)
         names = (m.camera(i).name for i in range(m.ncam))
         self.cameras = tuple(n for n in names if n)
@@ -135,6 +146,8 @@ class SceneRenderer:
         Raises:
             ValueError: wrong ``qpos`` size, unknown camera, or an image size out of range.
         """
+        import numpy as np
+
         mj, m, d = self._mj, self._model, self._data
         q = np.asarray(qpos, dtype=np.float64).reshape(-1)
         if q.shape != (m.nq,):
@@ -162,6 +175,13 @@ class SceneRenderer:
         mj.mjr_readPixels(rgb, None, viewport, self._con)
         return np.ascontiguousarray(rgb[::-1])  # OpenGL rows run bottom-up
 
+    def warm_up(self) -> None:
+        """Draw one 640x480 frame of the model's rest state and forget it: llvmpipe compiles its
+        shaders at the first draw (~50 ms), which a client's first frame then does not wait for.
+        The wrist camera where the scene has one, else the free camera."""
+        wrist = self._alias.get(WRIST_CAMERA, WRIST_CAMERA) in self.cameras
+        self.render(self._model.qpos0, camera=WRIST_CAMERA if wrist else OVERVIEW_CAMERA)
+
     def close(self) -> None:
         self._con.free()
         self._gl.free()
@@ -169,6 +189,8 @@ class SceneRenderer:
 
 def gradient_magnitude(rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
     """Sobel gradient magnitude of the image's luminance, 0..255 (greyscale)."""
+    import numpy as np
+
     grey = rgb.astype(np.float32) @ np.array([0.299, 0.587, 0.114], dtype=np.float32)
     p = np.pad(grey, 1, mode="edge")
     gx = (p[:-2, 2:] + 2 * p[1:-1, 2:] + p[2:, 2:]) - (p[:-2, :-2] + 2 * p[1:-1, :-2] + p[2:, :-2])
@@ -180,4 +202,6 @@ def gradient_magnitude(rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
 
 def edges(rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
     """Binary edge map (0 or 255) of the image: gradient magnitude above the threshold."""
+    import numpy as np
+
     return np.where(gradient_magnitude(rgb) > EDGE_THRESHOLD, 255, 0).astype(np.uint8)

@@ -9,6 +9,15 @@ and its OpenGL context (:mod:`rtde_emu.physics.render`). The HTTP adapter hands 
 and gets JPEG bytes back over a pipe (length-prefixed JSON header + payload). The worker runs
 at a lower CPU priority than the emulator.
 
+*Warm before it is asked.* The worker's start costs about a second of CPU (NumPy and MuJoCo
+imports ~0.35 s, the GL and MuJoCo render contexts ~0.45 s, llvmpipe compiling its shaders at
+the first draw ~0.06 s), more than a client waits for its first frame. So the HTTP process
+starts it first thing (:meth:`RenderWorker.launch`), while that process and the emulator are
+still starting; the worker draws one frame for nothing (``SceneRenderer.warm_up``) before it
+says it is ready, and a request finds it waiting. This module imports neither NumPy nor GL
+(nor asyncio, which the worker does not need either): the HTTP process launches the worker
+before its own imports.
+
 *No GL.* ``probe()`` only checks that a GL platform library is installed; ``start()`` tries
 each backend of ``GL_BACKENDS`` (EGL, then OSMesa) until one renders. If none can, ``error``
 says why and frames raise :class:`RuntimeError`.
@@ -16,20 +25,23 @@ says why and frames raise :class:`RuntimeError`.
 
 from __future__ import annotations
 
-import asyncio
 import contextlib
+import ctypes
 import ctypes.util
 import os
 import subprocess
 import sys
 import threading
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from rtde_emu.controller.world import WorldSnapshot
 from rtde_emu.physics.render import GL_BACKENDS
 from rtde_emu.server import framing
+
+if TYPE_CHECKING:  # asyncio: imported by the HTTP process's frames, not by the worker
+    import asyncio
+
+    from rtde_emu.controller.world import WorldSnapshot
 
 WORKER_START_TIMEOUT_S = 30.0
 MAX_FRAME_BYTES = 16 * 1024 * 1024  # a JPEG reply, read whole by the event loop
@@ -61,6 +73,9 @@ class RenderWorker:
         self.error: str | None = "the camera is starting" if scene else off_reason
         self.ready = threading.Event()
         self._proc: subprocess.Popen[bytes] | None = None
+        # the process started for a backend and not yet greeted (launch(), start())
+        self._starting: tuple[str, subprocess.Popen[bytes]] | None = None
+        self._closed = False
         self._lock = threading.Lock()
         self._start_lock = threading.Lock()
         self._pipes: tuple[asyncio.StreamReader, asyncio.WriteTransport] | None = None
@@ -74,7 +89,7 @@ class RenderWorker:
         """Cheap start-up check (no process): the reason rendering cannot work, or None.
 
         Looks for the GL platform libraries only; whether they really render is found out by
-        :meth:`start`, at the first frame.
+        :meth:`start`.
         """
         if self.scene is None:
             self.ready.set()
@@ -90,6 +105,24 @@ class RenderWorker:
             return self.error
         return None
 
+    def launch(self) -> str | None:
+        """:meth:`probe`, then start the worker process of the first GL backend and return at
+        once, without waiting for it: it comes up beside whatever the caller does next, and
+        :meth:`start` later waits for its greeting. Returns the probe's reason, or None.
+        Does nothing when the worker was launched or started already."""
+        with self._start_lock:
+            if self.ready.is_set():
+                return self.error
+            if self._starting is not None:
+                return None
+            reason = self.probe()
+            backends = gl_backends()
+            if reason is None and backends:
+                proc = self._popen(backends[0])
+                if isinstance(proc, subprocess.Popen):
+                    self._starting = (backends[0], proc)
+            return reason
+
     def start(self) -> None:
         """Start the worker (once; later calls return at once). Blocks until it is known."""
         with self._start_lock:
@@ -100,9 +133,13 @@ class RenderWorker:
         try:
             if self.scene is None:
                 return
+            if self._closed:
+                self.error = "the camera is closed"
+                return
             reasons = []
             for backend in gl_backends():
-                ok, reason = self._spawn(backend)
+                proc = self._worker_for(backend)
+                ok, reason = (False, proc) if isinstance(proc, str) else self._greet(backend, proc)
                 if ok:
                     self.error = None
                     return
@@ -114,15 +151,34 @@ class RenderWorker:
         finally:
             self.ready.set()
 
-    def _spawn(self, backend: str) -> tuple[bool, str]:
+    def _worker_for(self, backend: str) -> subprocess.Popen[bytes] | str:
+        """The process :meth:`launch` started for ``backend``, else a new one; or why none."""
+        starting, self._starting = self._starting, None
+        if starting is not None:
+            if starting[0] == backend:
+                self._starting = starting
+                return starting[1]
+            _stop(starting[1])  # launched for a backend no longer chosen (MUJOCO_GL)
+        if self._closed:
+            return "closed while starting"
+        proc = self._popen(backend)
+        if isinstance(proc, subprocess.Popen):
+            self._starting = (backend, proc)
+        return proc
+
+    def _popen(self, backend: str) -> subprocess.Popen[bytes] | str:
+        """The worker process for ``backend``, started; or why it could not be."""
         env = dict(os.environ)
         env["MUJOCO_GL"] = backend
         env["PYOPENGL_PLATFORM"] = backend
+        # NumPy's OpenBLAS starts a thread per core at import (70 ms of CPU, which then spin
+        # for a while): the worker's arrays are an image's, far too small for threads
+        env.setdefault("OPENBLAS_NUM_THREADS", "1")
         root = str(Path(__file__).resolve().parents[2])  # this rtde_emu, installed or not
         env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
         code = "from rtde_emu.server.camera import render_worker_main; render_worker_main()"
         try:
-            proc = subprocess.Popen(
+            return subprocess.Popen(
                 [sys.executable, "-c", code, str(self.scene), self.robot, self.cell or ""],
                 stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE,
@@ -130,7 +186,10 @@ class RenderWorker:
                 env=env,
             )
         except OSError as exc:
-            return False, str(exc)
+            return str(exc)
+
+    def _greet(self, backend: str, proc: subprocess.Popen[bytes]) -> tuple[bool, str]:
+        """Wait for ``proc``'s first message: ready to draw, or why it cannot."""
         timer = threading.Timer(WORKER_START_TIMEOUT_S, proc.kill)
         timer.start()
         try:
@@ -139,10 +198,11 @@ class RenderWorker:
             hello = {"ok": False, "error": f"worker exited ({exc or 'no reply'})"}
         finally:
             timer.cancel()
+            self._starting = None
+        if hello.get("ok") and self._closed:
+            hello = {"ok": False, "error": "closed while starting"}
         if not hello.get("ok"):
-            proc.kill()
-            proc.wait()
-            _close_pipes(proc)
+            _stop(proc)
             return False, str(hello.get("error"))
         self._proc = proc
         self.backend = backend
@@ -201,6 +261,8 @@ class RenderWorker:
             RuntimeError: the camera is unavailable, or the worker failed.
             ValueError: the worker rejected the request (unknown camera, size out of range).
         """
+        import asyncio
+
         proc = self._ready(qpos)
         if self._pipes is None:
             loop = asyncio.get_running_loop()
@@ -233,6 +295,10 @@ class RenderWorker:
         if self._pipes is not None:
             self._pipes[1].close()
             self._pipes = None
+        self._closed = True
+        starting, self._starting = self._starting, None
+        if starting is not None:  # launched, or still greeting (that thread then reads EOF)
+            _stop(starting[1])
         proc, self._proc = self._proc, None
         if proc is not None:
             try:
@@ -242,6 +308,30 @@ class RenderWorker:
                 proc.kill()
                 proc.wait()
             _close_pipes(proc)
+
+
+def launch_from_args(argv: list[str]) -> RenderWorker:
+    """The HTTP process's render worker, launched (:meth:`RenderWorker.launch`): its scene,
+    arm and cell from that process's command line (``--scene``, ``--robot``, ``--cell``,
+    ``--off-reason``; ``main`` in server/http_process.py reads the rest)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(add_help=False)
+    ap.add_argument("--off-reason", default="no MuJoCo scene")
+    ap.add_argument("--scene", default=None)
+    ap.add_argument("--robot", default="ur3e")
+    ap.add_argument("--cell", default=None)
+    args, _ = ap.parse_known_args(argv)
+    scene = Path(args.scene) if args.scene else None
+    worker = RenderWorker(scene, robot=args.robot, cell=args.cell, off_reason=args.off_reason)
+    worker.launch()
+    return worker
+
+
+def _stop(proc: subprocess.Popen[bytes]) -> None:
+    proc.kill()
+    proc.wait()
+    _close_pipes(proc)
 
 
 def _close_pipes(proc: subprocess.Popen[bytes]) -> None:
@@ -266,6 +356,35 @@ def gl_backends() -> tuple[str, ...]:
     return (chosen,)
 
 
+def _orphan_watch() -> threading.Event:
+    """Until the returned event is set: exit if the HTTP process ends. The worker is launched
+    while that process starts; a robot stopped within its first second would otherwise leave
+    the worker running the rest of its set-up alone (after it, the pipes' end stops it)."""
+    parent, done = os.getppid(), threading.Event()
+
+    def watch() -> None:
+        while not done.wait(0.1):
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="orphan-watch", daemon=True).start()
+    return done
+
+
+def _renderer_name() -> str:
+    """The GL renderer's name (``llvmpipe (LLVM ...)``), read through the GL library MuJoCo's
+    context already loaded: importing PyOpenGL's ``GL`` module for it took 0.25-0.3 s."""
+    try:
+        from OpenGL import platform
+
+        loaded: Any = platform.PLATFORM  # set once PyOpenGL picked its platform
+        get = loaded.GL["glGetString"]  # a ctypes function of its own, PyOpenGL's untouched
+        get.restype, get.argtypes = ctypes.c_char_p, [ctypes.c_uint]
+        return (get(0x1F01) or b"").decode(errors="replace")  # GL_RENDERER
+    except Exception:  # noqa: BLE001 - the renderer's name is only informative
+        return ""
+
+
 def render_worker_main() -> None:
     """Entry point of the render worker process: ``argv[1]`` is the scene path, ``argv[2]`` the
     arm's model name.
@@ -273,9 +392,11 @@ def render_worker_main() -> None:
     Reads requests on stdin, answers on stdout (length-prefixed JSON header + payload).
     """
     out, inp = sys.stdout.buffer, sys.stdin.buffer
+    setting_up = _orphan_watch()
     try:
         import io
 
+        import numpy as np
         from PIL import Image
 
         from rtde_emu.physics.render import SceneRenderer, edges, gradient_magnitude
@@ -285,21 +406,18 @@ def render_worker_main() -> None:
             robot=sys.argv[2] if len(sys.argv) > 2 else "ur3e",
             cell=sys.argv[3] if len(sys.argv) > 3 and sys.argv[3] else None,
         )
-        gl = ""
-        try:
-            from OpenGL import GL
-
-            gl = GL.glGetString(GL.GL_RENDERER).decode()
-        except Exception:  # noqa: BLE001 - the renderer's name is only informative
-            pass
+        renderer.warm_up()  # llvmpipe's shaders compiled now, not in a client's first frame
+        Image.new("RGB", (16, 16)).save(io.BytesIO(), format="JPEG")  # the encoder, loaded
+        gl = _renderer_name()
     except Exception as exc:  # noqa: BLE001 - reported to the parent, which tries another GL
         framing.write_blocking(out, {"ok": False, "error": f"{type(exc).__name__}: {exc}"})
         return
     # the lowest priority once drawing: the control loop and the servers come first (the
-    # set-up above, a burst of a second or two, runs at the parent's priority so that the
-    # first frame is not starved on a busy machine)
+    # set-up above, a burst of about a second, runs at the priority of the HTTP process, which
+    # launches this worker before it lowers its own, so that a busy machine does not starve it)
     with contextlib.suppress(OSError):
         os.nice(19)
+    setting_up.set()
     framing.write_blocking(out, {"ok": True, "renderer": gl, "cameras": list(renderer.cameras)})
     while True:
         try:

@@ -9,10 +9,12 @@ the caller gives (each channel has its own) before they read it.
 
 from __future__ import annotations
 
-import asyncio
 import json
 import struct
-from typing import Any, BinaryIO
+from typing import TYPE_CHECKING, Any, BinaryIO
+
+if TYPE_CHECKING:  # the HTTP process's bridge reads with asyncio; the render worker does not
+    import asyncio
 
 _HEAD = struct.Struct(">I")
 

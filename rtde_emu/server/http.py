@@ -57,7 +57,6 @@ from aiohttp import web
 from aiohttp.http_exceptions import HttpProcessingError
 
 from rtde_emu.physics.render import IMAGE_TYPES
-from rtde_emu.server.base import listen
 from rtde_emu.server.camera import RenderWorker
 from rtde_emu.server.robot_source import CAMERA_PORT, FRAME_TIMEOUT_S, RobotSource
 
@@ -144,6 +143,7 @@ class HttpService:
         self._assets = {name: (ASSETS / name).read_bytes() for name in _ASSET_TYPES}
         self._live: set[asyncio.Queue[bytes | None]] = set()
         self._sampler: asyncio.Task[None] | None = None
+        self._starter: asyncio.Future[None] | None = None
         # aiohttp's request limits apply: 8190-byte header lines, 1 MiB bodies (its default)
         self._server = web.Server(self._dispatch, access_log=None, logger=_WIRE_LOG)
         self._routes: dict[str, Callable[[web.BaseRequest], Any]] = {
@@ -172,27 +172,38 @@ class HttpService:
 
     async def listen(self, host: str, port: int = CAMERA_PORT) -> asyncio.AbstractServer:
         """Bind ``host:port``; raises :class:`~rtde_emu.server.base.PortInUse` if taken."""
+        from rtde_emu.server.base import listen  # imports the controller: not at module level
+
         return await listen(host, port, self.protocol_factory)
 
     async def close(self) -> None:
         """End the live streams and open connections, stop the render worker."""
         for q in list(self._live):
             q.put_nowait(None)
-        if self._sampler is not None:
-            self._sampler.cancel()
+        for task in (self._sampler, self._starter):
+            if task is not None:
+                task.cancel()
         with contextlib.suppress(Exception):
             await self._server.shutdown(0.2)
         self.worker.close()
 
     def start_camera(self, warn: Callable[[str], None]) -> None:
-        """Check at start-up whether frames can be rendered; ``warn`` gets one line if not.
+        """Start the render worker now, in the background; ``warn`` gets one line if frames
+        cannot be rendered (no GL library, or no backend that draws).
 
-        The worker process itself starts at the first frame request (about 1 s of CPU that
-        a robot whose camera is never read does not spend); a GL failure found then is warned
-        about once, too.
+        Started with the service, not at the first request: its set-up (about a second of
+        CPU, server/camera.py) is then over by the time a client asks, which its first frame
+        would otherwise wait for. :meth:`RenderWorker.launch` may have started it already.
         """
         self._warn = warn
-        if self.worker.probe() is not None:
+        if self.worker.launch() is not None:
+            self._warn_off()
+            return
+        self._starter = asyncio.ensure_future(self._start_worker())
+
+    async def _start_worker(self) -> None:
+        await asyncio.get_running_loop().run_in_executor(None, self.worker.start)
+        if not self.worker.available:
             self._warn_off()
 
     def _warn_off(self) -> None:

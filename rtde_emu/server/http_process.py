@@ -40,12 +40,15 @@ import subprocess
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rtde_emu.server import framing
-from rtde_emu.server.base import Hub, PortInUse
 from rtde_emu.server.limits import PORT_LIMITS, ConnectionGate
 from rtde_emu.server.robot_source import CAMERA_PORT, HubSource, RobotSource
+
+if TYPE_CHECKING:
+    from rtde_emu.server.base import Hub  # the robot: 0.3 s of imports the child does not need
+    from rtde_emu.server.camera import RenderWorker
 
 log = logging.getLogger(__name__)
 
@@ -57,6 +60,8 @@ BRIDGE_LIMITS = {"max_header": MAX_MESSAGE_BYTES, "max_payload": MAX_MESSAGE_BYT
 
 def bind_listener(host: str, port: int = CAMERA_PORT) -> socket.socket:
     """The listening socket of port 4242, bound in the emulator (PortInUse if taken)."""
+    from rtde_emu.server.base import PortInUse
+
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     sock = socket.socket(family, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -163,7 +168,7 @@ class HttpProcess:
 
     def _spawn(self, bridge: socket.socket) -> subprocess.Popen[bytes]:
         args = [
-            sys.executable, "-c", "from rtde_emu.server.http_process import main; main()",
+            sys.executable, "-c", _CHILD,
             "--listen-fd", str(self.listener.fileno()),
             "--bridge-fd", str(bridge.fileno()),
             "--dashboard", f"{self.dashboard[0]}:{self.dashboard[1]}",
@@ -305,8 +310,7 @@ class BridgeSource(RobotSource):
         await self._ask("warn", text=text)
 
 
-async def _child(args: Any) -> None:
-    from rtde_emu.server.camera import RenderWorker
+async def _child(args: Any, worker: RenderWorker) -> None:
     from rtde_emu.server.http import HttpService  # aiohttp: in this process only
 
     loop = asyncio.get_running_loop()
@@ -314,13 +318,8 @@ async def _child(args: Any) -> None:
     listener = socket.socket(fileno=args.listen_fd)
     reader, writer = await asyncio.open_connection(sock=bridge)
     source = BridgeSource(reader, writer)
-    scene = Path(args.scene) if args.scene else None
     host, _, port = args.dashboard.rpartition(":")
-    service = HttpService(
-        source,
-        RenderWorker(scene, robot=args.robot, cell=args.cell, off_reason=args.off_reason),
-        dashboard=(host, int(port)),
-    )
+    service = HttpService(source, worker, dashboard=(host, int(port)))
 
     def warn(text: str) -> None:
         asyncio.ensure_future(source.warn(text))
@@ -328,10 +327,11 @@ async def _child(args: Any) -> None:
     # at most ``--limit`` connections at a time; beyond, a 503 and a close (server/limits.py)
     gate = ConnectionGate("camera/HTTP", args.limit, service.protocol_factory)
     server = await loop.create_server(gate, sock=listener)
-    service.start_camera(warn)
+    service.start_camera(warn)  # waits in the background for the worker _CHILD launched
     # The lowest priority from here on: the control loop and the streams come first. Not
     # during the start-up (imports, a second of CPU): at nice 19 beside two busy cores that
-    # took a restarted process more than 20 s, with its clients' requests waiting.
+    # took a restarted process more than 20 s, with its clients' requests waiting. The render
+    # worker, launched before, keeps this process's first priority for its own start-up.
     with contextlib.suppress(OSError):
         os.nice(19)
     await source.closed.wait()  # the emulator closed the bridge: stop
@@ -339,8 +339,20 @@ async def _child(args: Any) -> None:
     await service.close()
 
 
-def main() -> None:
-    """Entry point of the HTTP process (started by :class:`HttpProcess`)."""
+# The HTTP process's entry: its render worker is launched first, before this module and its
+# imports (asyncio, 0.1 s) load; the worker's start-up (about a second of CPU) then runs beside
+# this process's own and the emulator's, and is over, or nearly, when the robot's ports open
+# (server/camera.py, which imports neither asyncio nor NumPy nor GL).
+_CHILD = (
+    "import sys; from rtde_emu.server.camera import launch_from_args; "
+    "worker = launch_from_args(sys.argv[1:]); "
+    "from rtde_emu.server.http_process import main; main(worker)"
+)
+
+
+def main(worker: RenderWorker | None = None) -> None:
+    """Entry point of the HTTP process (started by :class:`HttpProcess`); ``worker``: its render
+    worker, launched already (``_CHILD``)."""
     import argparse
 
     ap = argparse.ArgumentParser(prog="rtde-emu-http")
@@ -354,6 +366,10 @@ def main() -> None:
     ap.add_argument("--limit", type=int, default=PORT_LIMITS["camera/HTTP"])
     args = ap.parse_args()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the emulator, which stops us
+    if worker is None:
+        from rtde_emu.server.camera import launch_from_args
+
+        worker = launch_from_args(sys.argv[1:])
     logging.basicConfig(
         level=logging.WARNING, format="%(asctime)s %(levelname)s %(name)s: %(message)s"
     )
@@ -361,4 +377,4 @@ def main() -> None:
 
     logsummary.install()  # refusals and errors here are summarised like the emulator's own
     with contextlib.suppress(KeyboardInterrupt):
-        asyncio.run(_child(args))
+        asyncio.run(_child(args, worker))

@@ -4,19 +4,23 @@
 :class:`HubSource` answers it from the robot in this process. The emulator answers its HTTP
 process (server/http_process.py) through a :class:`HubSource` and so needs neither aiohttp
 nor the service (server/http.py) itself: they are imported in the HTTP process only, which
-keeps them out of the emulator's start-up.
+keeps them out of the emulator's start-up. The other way round, the HTTP process imports this
+module but not the robot's (the hub, the controller, the state: types only here), which keeps
+them out of that process's start-up (0.3 s of CPU while the robot itself is starting).
 """
 
 from __future__ import annotations
 
 import asyncio
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from rtde_emu.controller.world import WorldSnapshot
 from rtde_emu.physics.robots import UR3E, RobotModel
-from rtde_emu.server.base import CellMember, Hub
-from rtde_emu.state import RobotState
+
+if TYPE_CHECKING:
+    from rtde_emu.controller.world import WorldSnapshot
+    from rtde_emu.server.base import CellMember, Hub
+    from rtde_emu.state import RobotState
 
 CAMERA_PORT = 4242
 FRAME_TIMEOUT_S = 10.0

@@ -67,6 +67,17 @@ def test_camera_jpeg_decodes_is_not_blank_and_changes_when_the_arm_moves(robot: 
     assert world["objects"]["cube"]["position"] == pytest.approx([0.0, -0.30, 0.015], abs=1e-3)
 
 
+def test_the_camera_is_ready_before_its_first_frame_is_asked_for(robot: Robot) -> None:
+    # the render worker starts with the robot, not at the first request: /world reports the
+    # camera available while no frame has been asked for yet, so the first one comes quickly
+    def camera() -> dict[str, object]:
+        return dict(json.loads(_get(robot.host, "/world")[1])["camera"])
+
+    assert until(lambda: bool(camera()["available"]), 30.0), camera()
+    assert camera()["frames"] == 0 and camera()["backend"] in ("egl", "osmesa")
+    assert _image(robot.host).std() > 10
+
+
 def test_without_gl_the_camera_answers_503_and_the_robot_still_runs(
     emulator: Callable[..., Robot], monkeypatch: pytest.MonkeyPatch
 ) -> None:

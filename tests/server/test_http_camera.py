@@ -1,7 +1,9 @@
 from __future__ import annotations
 
+import contextlib
 import io
 from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -96,5 +98,36 @@ def test_the_start_up_probe_warns_without_starting_a_worker(
     assert w.ready.is_set() and not w.available
     monkeypatch.setenv("MUJOCO_GL", "egl")
     w = RenderWorker(DEFAULT_SCENE)
-    assert w.probe() is None  # libEGL is there; the worker starts at the first frame
+    assert w.probe() is None  # libEGL is there; launch() or start() starts the worker
     assert not w.ready.is_set()
+
+
+def _children() -> set[int]:
+    out: set[int] = set()
+    for task in Path("/proc/self/task").iterdir():
+        with contextlib.suppress(FileNotFoundError):  # a thread that just ended
+            out |= {int(c) for c in (task / "children").read_text().split()}
+    return out
+
+
+def test_a_launched_worker_starts_in_the_background_and_close_stops_one_still_starting() -> None:
+    # launch() returns at once with the worker process started: the HTTP process does its
+    # own start-up meanwhile, and the worker is ready when the first frame is asked for
+    before = _children()
+    w = RenderWorker(DEFAULT_SCENE)
+    assert w.launch() is None
+    (pid,) = _children() - before
+    assert not w.ready.is_set()
+    w.start()
+    assert w.available, w.error
+    assert _children() - before == {pid}  # start() used the launched process, no second one
+    w.close()
+    assert not _children() - before
+    # a robot stopped while its camera is still starting leaves no render process behind
+    w = RenderWorker(DEFAULT_SCENE)
+    w.launch()
+    (pid,) = _children() - before
+    w.close()
+    assert not Path(f"/proc/{pid}").exists()  # stopped and reaped
+    w.start()  # after close, nothing starts again
+    assert not w.available and not _children() - before
