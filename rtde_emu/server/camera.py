@@ -9,14 +9,15 @@ and its OpenGL context (:mod:`rtde_emu.physics.render`). The HTTP adapter hands 
 and gets JPEG bytes back over a pipe (length-prefixed JSON header + payload). The worker runs
 at a lower CPU priority than the emulator.
 
-*Warm before it is asked.* The worker's start costs about a second of CPU (NumPy and MuJoCo
-imports ~0.35 s, the GL and MuJoCo render contexts ~0.45 s, llvmpipe compiling its shaders at
-the first draw ~0.06 s), more than a client waits for its first frame. So the HTTP process
-starts it first thing (:meth:`RenderWorker.launch`), while that process and the emulator are
-still starting; the worker draws one frame for nothing (``SceneRenderer.warm_up``) before it
-says it is ready, and a request finds it waiting. This module imports neither NumPy nor GL
-(nor asyncio, which the worker does not need either): the HTTP process launches the worker
-before its own imports.
+*Warm before it is asked.* The worker's start costs about 0.8 s of CPU (NumPy and MuJoCo
+imports ~0.3 s, the GL and MuJoCo render contexts ~0.4 s, llvmpipe compiling its shaders at the
+first draw ~0.05 s), more than a client waits for its first frame. So it is started with the
+HTTP process, not at the first request: the emulator starts it beside that process, which
+takes it over (:meth:`RenderWorker.adopt`, server/http_process.py); else the process starts it
+itself (:meth:`RenderWorker.launch`). The worker draws one frame for nothing
+(``SceneRenderer.warm_up``) before it says it is ready, and a request finds it waiting. This
+module imports neither NumPy nor GL nor asyncio: the worker imports what it draws with, and the
+emulator, which starts it, nothing it does not need.
 
 *No GL.* ``probe()`` only checks that a GL platform library is installed; ``start()`` tries
 each backend of ``GL_BACKENDS`` (EGL, then OSMesa) until one renders. If none can, ``error``
@@ -26,14 +27,13 @@ says why and frames raise :class:`RuntimeError`.
 from __future__ import annotations
 
 import contextlib
-import ctypes
-import ctypes.util
 import os
+import signal
 import subprocess
 import sys
 import threading
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import IO, TYPE_CHECKING, Any, Protocol
 
 from rtde_emu.physics.render import GL_BACKENDS
 from rtde_emu.server import framing
@@ -48,6 +48,18 @@ MAX_FRAME_BYTES = 16 * 1024 * 1024  # a JPEG reply, read whole by the event loop
 MAX_MESSAGE_HEADER_BYTES = 16 * 1024
 WORKER_LIMITS = {"max_header": MAX_MESSAGE_HEADER_BYTES, "max_payload": MAX_FRAME_BYTES}
 JPEG_QUALITY = 85
+
+
+class _Process(Protocol):
+    """A worker process: a :class:`subprocess.Popen` of this process's, or one handed over."""
+
+    pid: int
+    stdin: IO[bytes] | None
+    stdout: IO[bytes] | None
+
+    def kill(self) -> None: ...
+
+    def wait(self, timeout: float | None = None) -> int | None: ...
 
 
 class RenderWorker:
@@ -72,10 +84,11 @@ class RenderWorker:
         self.renderer_name = ""
         self.error: str | None = "the camera is starting" if scene else off_reason
         self.ready = threading.Event()
-        self._proc: subprocess.Popen[bytes] | None = None
+        self._proc: _Process | None = None
         # the process started for a backend and not yet greeted (launch(), start())
-        self._starting: tuple[str, subprocess.Popen[bytes]] | None = None
+        self._starting: tuple[str, _Process] | None = None
         self._closed = False
+        self._probed = False
         self._lock = threading.Lock()
         self._start_lock = threading.Lock()
         self._pipes: tuple[asyncio.StreamReader, asyncio.WriteTransport] | None = None
@@ -109,19 +122,25 @@ class RenderWorker:
         """:meth:`probe`, then start the worker process of the first GL backend and return at
         once, without waiting for it: it comes up beside whatever the caller does next, and
         :meth:`start` later waits for its greeting. Returns the probe's reason, or None.
-        Does nothing when the worker was launched or started already."""
+        Once is enough: later calls start none, nor does a call after :meth:`adopt`."""
         with self._start_lock:
             if self.ready.is_set():
                 return self.error
-            if self._starting is not None:
+            if self._probed:
                 return None
+            self._probed = True
             reason = self.probe()
+            if reason is not None:
+                handed, self._starting = self._starting, None
+                if handed is not None:  # of no use: it has no GL library to draw with
+                    _stop(handed[1])
+                return reason
             backends = gl_backends()
-            if reason is None and backends:
+            if self._starting is None and backends:
                 proc = self._popen(backends[0])
-                if isinstance(proc, subprocess.Popen):
+                if not isinstance(proc, str):
                     self._starting = (backends[0], proc)
-            return reason
+            return None
 
     def start(self) -> None:
         """Start the worker (once; later calls return at once). Blocks until it is known."""
@@ -151,7 +170,7 @@ class RenderWorker:
         finally:
             self.ready.set()
 
-    def _worker_for(self, backend: str) -> subprocess.Popen[bytes] | str:
+    def _worker_for(self, backend: str) -> _Process | str:
         """The process :meth:`launch` started for ``backend``, else a new one; or why none."""
         starting, self._starting = self._starting, None
         if starting is not None:
@@ -162,33 +181,25 @@ class RenderWorker:
         if self._closed:
             return "closed while starting"
         proc = self._popen(backend)
-        if isinstance(proc, subprocess.Popen):
+        if not isinstance(proc, str):
             self._starting = (backend, proc)
         return proc
 
     def _popen(self, backend: str) -> subprocess.Popen[bytes] | str:
         """The worker process for ``backend``, started; or why it could not be."""
-        env = dict(os.environ)
-        env["MUJOCO_GL"] = backend
-        env["PYOPENGL_PLATFORM"] = backend
-        # NumPy's OpenBLAS starts a thread per core at import (70 ms of CPU, which then spin
-        # for a while): the worker's arrays are an image's, far too small for threads
-        env.setdefault("OPENBLAS_NUM_THREADS", "1")
-        root = str(Path(__file__).resolve().parents[2])  # this rtde_emu, installed or not
-        env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
-        code = "from rtde_emu.server.camera import render_worker_main; render_worker_main()"
-        try:
-            return subprocess.Popen(
-                [sys.executable, "-c", code, str(self.scene), self.robot, self.cell or ""],
-                stdin=subprocess.PIPE,
-                stdout=subprocess.PIPE,
-                stderr=subprocess.DEVNULL,
-                env=env,
-            )
-        except OSError as exc:
-            return str(exc)
+        assert self.scene is not None, "started only with a scene"
+        return spawn_worker(self.scene, self.robot, self.cell, backend)
 
-    def _greet(self, backend: str, proc: subprocess.Popen[bytes]) -> tuple[bool, str]:
+    def adopt(self, backend: str, pid: int, stdin_fd: int, stdout_fd: int) -> None:
+        """Take over a worker process for ``backend`` that another process started
+        (:func:`spawn_worker`) and handed over with the ends of its pipes: the emulator starts
+        the HTTP process's worker beside that process (server/http_process.py). :meth:`start`
+        waits for its greeting as for one :meth:`launch` started."""
+        with self._start_lock:
+            if self._starting is None and not self.ready.is_set():
+                self._starting = (backend, _Handed(pid, stdin_fd, stdout_fd))
+
+    def _greet(self, backend: str, proc: _Process) -> tuple[bool, str]:
         """Wait for ``proc``'s first message: ready to draw, or why it cannot."""
         timer = threading.Timer(WORKER_START_TIMEOUT_S, proc.kill)
         timer.start()
@@ -209,7 +220,7 @@ class RenderWorker:
         self.renderer_name = str(hello.get("renderer", ""))
         return True, ""
 
-    def _ready(self, qpos: bytes | None) -> subprocess.Popen[bytes]:
+    def _ready(self, qpos: bytes | None) -> _Process:
         """The worker process for one frame of ``qpos``, or the reason there is none."""
         proc = self._proc
         if proc is None or self.error is not None:
@@ -310,6 +321,50 @@ class RenderWorker:
             _close_pipes(proc)
 
 
+def spawn_worker(
+    scene: Path, robot: str, cell: str | None, backend: str
+) -> subprocess.Popen[bytes] | str:
+    """A render worker process for ``scene`` drawn with GL ``backend``, started (it greets on
+    its stdout when it can draw, :func:`render_worker_main`); or why it could not be."""
+    env = dict(os.environ)
+    env["MUJOCO_GL"] = backend
+    env["PYOPENGL_PLATFORM"] = backend
+    # NumPy's OpenBLAS starts a thread per core at import (70 ms of CPU, which then spin for a
+    # while): the worker's arrays are an image's, far too small for threads
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    root = str(Path(__file__).resolve().parents[2])  # this rtde_emu, installed or not
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
+    code = "from rtde_emu.server.camera import render_worker_main; render_worker_main()"
+    try:
+        return subprocess.Popen(
+            [sys.executable, "-c", code, str(Path(scene).resolve()), robot, cell or ""],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            env=env,
+        )
+    except OSError as exc:
+        return str(exc)
+
+
+class _Handed:
+    """A worker process started by another process and handed over (:meth:`RenderWorker.adopt`):
+    the ends of its pipes, and its pid to kill it by. Its parent waits for it."""
+
+    def __init__(self, pid: int, stdin_fd: int, stdout_fd: int) -> None:
+        self.pid = pid
+        self.stdin: IO[bytes] | None = os.fdopen(stdin_fd, "wb")
+        self.stdout: IO[bytes] | None = os.fdopen(stdout_fd, "rb")
+
+    def kill(self) -> None:
+        # safe by pid: the parent reaps the worker only once this process has ended
+        with contextlib.suppress(OSError):
+            os.kill(self.pid, signal.SIGKILL)
+
+    def wait(self, timeout: float | None = None) -> int | None:
+        return None  # not ours to wait for: the pipes' end tells that it is gone
+
+
 def launch_from_args(argv: list[str]) -> RenderWorker:
     """The HTTP process's render worker, launched (:meth:`RenderWorker.launch`): its scene,
     arm and cell from that process's command line (``--scene``, ``--robot``, ``--cell``,
@@ -321,20 +376,24 @@ def launch_from_args(argv: list[str]) -> RenderWorker:
     ap.add_argument("--scene", default=None)
     ap.add_argument("--robot", default="ur3e")
     ap.add_argument("--cell", default=None)
+    ap.add_argument("--worker", default=None)  # BACKEND:PID:STDIN_FD:STDOUT_FD, handed over
     args, _ = ap.parse_known_args(argv)
     scene = Path(args.scene) if args.scene else None
     worker = RenderWorker(scene, robot=args.robot, cell=args.cell, off_reason=args.off_reason)
+    if args.worker and scene is not None:
+        backend, pid, stdin_fd, stdout_fd = args.worker.split(":")
+        worker.adopt(backend, int(pid), int(stdin_fd), int(stdout_fd))
     worker.launch()
     return worker
 
 
-def _stop(proc: subprocess.Popen[bytes]) -> None:
+def _stop(proc: _Process) -> None:
     proc.kill()
     proc.wait()
     _close_pipes(proc)
 
 
-def _close_pipes(proc: subprocess.Popen[bytes]) -> None:
+def _close_pipes(proc: _Process) -> None:
     for pipe in (proc.stdin, proc.stdout):
         if pipe is not None:
             with contextlib.suppress(OSError):
@@ -342,6 +401,8 @@ def _close_pipes(proc: subprocess.Popen[bytes]) -> None:
 
 
 def _gl_library_present(backend: str) -> bool:
+    import ctypes.util
+
     lib = {"egl": "EGL", "osmesa": "OSMesa"}.get(backend)
     return lib is None or ctypes.util.find_library(lib) is not None
 
@@ -357,9 +418,10 @@ def gl_backends() -> tuple[str, ...]:
 
 
 def _orphan_watch() -> threading.Event:
-    """Until the returned event is set: exit if the HTTP process ends. The worker is launched
-    while that process starts; a robot stopped within its first second would otherwise leave
-    the worker running the rest of its set-up alone (after it, the pipes' end stops it)."""
+    """Until the returned event is set: exit if the process that started this worker ends (the
+    emulator, else the HTTP process). The worker starts with the robot; a robot killed within
+    its first second would otherwise leave it running the rest of its set-up alone (after the
+    set-up, the end of its pipes stops it)."""
     parent, done = os.getppid(), threading.Event()
 
     def watch() -> None:
@@ -374,6 +436,8 @@ def _orphan_watch() -> threading.Event:
 def _renderer_name() -> str:
     """The GL renderer's name (``llvmpipe (LLVM ...)``), read through the GL library MuJoCo's
     context already loaded: importing PyOpenGL's ``GL`` module for it took 0.25-0.3 s."""
+    import ctypes
+
     try:
         from OpenGL import platform
 
@@ -413,8 +477,8 @@ def render_worker_main() -> None:
         framing.write_blocking(out, {"ok": False, "error": f"{type(exc).__name__}: {exc}"})
         return
     # the lowest priority once drawing: the control loop and the servers come first (the
-    # set-up above, a burst of about a second, runs at the priority of the HTTP process, which
-    # launches this worker before it lowers its own, so that a busy machine does not starve it)
+    # set-up above, a burst of about a second, runs at the priority it was started with, the
+    # emulator's, so that a busy machine does not starve it)
     with contextlib.suppress(OSError):
         os.nice(19)
     setting_up.set()

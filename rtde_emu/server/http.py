@@ -193,7 +193,8 @@ class HttpService:
 
         Started with the service, not at the first request: its set-up (about a second of
         CPU, server/camera.py) is then over by the time a client asks, which its first frame
-        would otherwise wait for. :meth:`RenderWorker.launch` may have started it already.
+        would otherwise wait for. In the HTTP process it is under way already: the emulator
+        started it beside that process (server/http_process.py).
         """
         self._warn = warn
         if self.worker.launch() is not None:

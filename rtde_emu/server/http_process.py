@@ -7,11 +7,12 @@ same robot streams RTDE at 500 Hz. Serving frames costs Python work for every re
 parsing and replies, moving tens of kilobytes), and in the emulator's process that work
 competes for the GIL with the tick thread: measured, it doubled the streams' p99 jitter. So
 the HTTP service (:class:`~rtde_emu.server.http.HttpService`, aiohttp) runs in a child
-process of its own, at the lowest CPU priority, with the render worker as *its* child:
+process of its own, at the lowest CPU priority, and draws its frames in the render worker:
 
     emulator ──socketpair── HTTP process ──pipes── render worker (GL)
       │ binds 4242, passes the listening socket
-      └ answers the HTTP process's questions about the robot (the bridge)
+      ├ answers the HTTP process's questions about the robot (the bridge)
+      └ starts the render worker beside the HTTP process and hands it the worker's pipes
 
 *The bridge* (:class:`HttpProcess` in the emulator, :class:`BridgeSource` in the child) is a
 socketpair carrying length-prefixed JSON messages (``_message``), a request id in each. The
@@ -26,6 +27,15 @@ starts the child with the listening socket and its end of the socketpair, and st
 close. A child that dies is started again (its listening socket never closed), at most
 ``MAX_RESTARTS`` times, each logged. The child exits when the bridge closes, so it never
 outlives the emulator.
+
+*The render worker* (server/camera.py) needs about a second of CPU to start (MuJoCo, a GL
+context, llvmpipe's shaders), more than a client waits for its first frame. So the emulator
+starts it together with the child, before it builds the robot, rather than the child at its
+first request or at its own start (0.15-0.2 s later): the worker comes up while the robot's
+ports open and the child imports aiohttp, and the child talks to it over the pipes it was
+handed (``--worker``). It is the emulator's child, so the emulator waits for it, and stops it
+when the HTTP process ends (with a restarted process comes a new worker). Where it cannot
+start (no GL, say) the child finds out and says why, as before.
 """
 
 from __future__ import annotations
@@ -43,6 +53,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from rtde_emu.server import framing
+from rtde_emu.server.camera import gl_backends, launch_from_args, spawn_worker
 from rtde_emu.server.limits import PORT_LIMITS, ConnectionGate
 from rtde_emu.server.robot_source import CAMERA_PORT, HubSource, RobotSource
 
@@ -104,6 +115,7 @@ class HttpProcess:
         self.source = None if hub is None else HubSource(hub)
         self.restarts = 0
         self._proc: subprocess.Popen[bytes] | None = None
+        self._worker: subprocess.Popen[bytes] | None = None  # its render worker, started here
         self._early: socket.socket | None = None  # our end of a bridge spawned before start()
         self._task: asyncio.Task[None] | None = None
         self._closing = False
@@ -132,6 +144,7 @@ class HttpProcess:
         if proc is not None and proc.poll() is None:
             proc.kill()
             proc.wait()
+        self._stop_worker()
         if self._early is not None:
             self._early.close()
             self._early = None
@@ -168,26 +181,54 @@ class HttpProcess:
 
     def _spawn(self, bridge: socket.socket) -> subprocess.Popen[bytes]:
         args = [
-            sys.executable, "-c", _CHILD,
+            sys.executable, "-c", "from rtde_emu.server.http_process import main; main()",
             "--listen-fd", str(self.listener.fileno()),
             "--bridge-fd", str(bridge.fileno()),
             "--dashboard", f"{self.dashboard[0]}:{self.dashboard[1]}",
             "--off-reason", self.off_reason,
             "--limit", str(self.limit),
         ]  # fmt: skip
+        fds = [self.listener.fileno(), bridge.fileno()]
+        worker = None
         if self.scene is not None:
             args += ["--scene", str(self.scene), "--robot", self.robot]
             if self.cell is not None:
                 args += ["--cell", self.cell]
+            # The render worker starts here, beside the HTTP process rather than by it (which
+            # would be 0.15-0.2 s later): its start-up, about a second of CPU, then runs while
+            # this process opens the robot's ports, and the process gets the ends of its pipes.
+            backends = gl_backends()
+            started = (
+                spawn_worker(self.scene, self.robot, self.cell, backends[0]) if backends else ""
+            )
+            if not isinstance(started, str):
+                worker = started
+                ends = (worker.stdin.fileno(), worker.stdout.fileno())  # type: ignore[union-attr]
+                args += ["--worker", f"{backends[0]}:{worker.pid}:{ends[0]}:{ends[1]}"]
+                fds += ends
         env = dict(os.environ)
         root = str(Path(__file__).resolve().parents[2])  # this rtde_emu, installed or not
         env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
-        return subprocess.Popen(
-            args,
-            pass_fds=(self.listener.fileno(), bridge.fileno()),
-            stdin=subprocess.DEVNULL,
-            env=env,
-        )
+        try:
+            proc = subprocess.Popen(args, pass_fds=fds, stdin=subprocess.DEVNULL, env=env)
+        except BaseException:
+            if worker is not None:
+                worker.kill()
+                worker.wait()
+            raise
+        finally:
+            if worker is not None:  # the HTTP process's now; ours would keep them open
+                worker.stdin.close()  # type: ignore[union-attr]
+                worker.stdout.close()  # type: ignore[union-attr]
+        self._worker = worker
+        return proc
+
+    def _stop_worker(self) -> None:
+        """The render worker of an HTTP process that ended: of no use without it."""
+        worker, self._worker = self._worker, None
+        if worker is not None:
+            worker.kill()
+            worker.wait()
 
     async def _serve(self, sock: socket.socket) -> None:
         reader, writer = await asyncio.open_connection(sock=sock)
@@ -227,10 +268,12 @@ class HttpProcess:
             return
         for _ in range(20):
             if proc.poll() is not None:
-                return
+                break
             await asyncio.sleep(0.05)
-        proc.kill()
-        proc.wait()
+        else:
+            proc.kill()
+            proc.wait()
+        self._stop_worker()
 
     async def close(self) -> None:
         self._closing = True
@@ -243,6 +286,7 @@ class HttpProcess:
                 await asyncio.sleep(0.025)
             else:
                 proc.kill()
+        self._stop_worker()
         if self._task is not None:
             # not waiting for the bridge's end of stream: the render worker, the child's own
             # child, may hold the bridge open for a moment after the child is gone
@@ -327,11 +371,11 @@ async def _child(args: Any, worker: RenderWorker) -> None:
     # at most ``--limit`` connections at a time; beyond, a 503 and a close (server/limits.py)
     gate = ConnectionGate("camera/HTTP", args.limit, service.protocol_factory)
     server = await loop.create_server(gate, sock=listener)
-    service.start_camera(warn)  # waits in the background for the worker _CHILD launched
+    service.start_camera(warn)  # waits in the background for the worker main() has
     # The lowest priority from here on: the control loop and the streams come first. Not
     # during the start-up (imports, a second of CPU): at nice 19 beside two busy cores that
     # took a restarted process more than 20 s, with its clients' requests waiting. The render
-    # worker, launched before, keeps this process's first priority for its own start-up.
+    # worker lowers its own priority once it is up.
     with contextlib.suppress(OSError):
         os.nice(19)
     await source.closed.wait()  # the emulator closed the bridge: stop
@@ -339,20 +383,8 @@ async def _child(args: Any, worker: RenderWorker) -> None:
     await service.close()
 
 
-# The HTTP process's entry: its render worker is launched first, before this module and its
-# imports (asyncio, 0.1 s) load; the worker's start-up (about a second of CPU) then runs beside
-# this process's own and the emulator's, and is over, or nearly, when the robot's ports open
-# (server/camera.py, which imports neither asyncio nor NumPy nor GL).
-_CHILD = (
-    "import sys; from rtde_emu.server.camera import launch_from_args; "
-    "worker = launch_from_args(sys.argv[1:]); "
-    "from rtde_emu.server.http_process import main; main(worker)"
-)
-
-
-def main(worker: RenderWorker | None = None) -> None:
-    """Entry point of the HTTP process (started by :class:`HttpProcess`); ``worker``: its render
-    worker, launched already (``_CHILD``)."""
+def main() -> None:
+    """Entry point of the HTTP process (started by :class:`HttpProcess`)."""
     import argparse
 
     ap = argparse.ArgumentParser(prog="rtde-emu-http")
@@ -364,12 +396,12 @@ def main(worker: RenderWorker | None = None) -> None:
     ap.add_argument("--robot", default="ur3e")
     ap.add_argument("--cell", default=None)
     ap.add_argument("--limit", type=int, default=PORT_LIMITS["camera/HTTP"])
+    ap.add_argument("--worker", default=None, help="the render worker the emulator started")
     args = ap.parse_args()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the emulator, which stops us
-    if worker is None:
-        from rtde_emu.server.camera import launch_from_args
-
-        worker = launch_from_args(sys.argv[1:])
+    # the render worker first (the emulator's, handed over; else started here): it starts up
+    # while this process imports aiohttp
+    worker = launch_from_args(sys.argv[1:])
     logging.basicConfig(
         level=logging.WARNING, format="%(asctime)s %(levelname)s %(name)s: %(message)s"
     )

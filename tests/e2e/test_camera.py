@@ -8,6 +8,7 @@ import socket
 import urllib.error
 import urllib.request
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -78,6 +79,18 @@ def test_the_camera_is_ready_before_its_first_frame_is_asked_for(robot: Robot) -
     assert _image(robot.host).std() > 10
 
 
+def test_a_robot_stopped_while_its_camera_starts_leaves_no_process_behind(
+    emulator: Callable[..., Robot],
+) -> None:
+    robot = emulator()
+    # the render worker starts with the robot: it is there, maybe still starting, at once
+    (worker,) = [c for c in _children(robot.process.pid) if "render_worker" in _cmdline(c)]
+    (http,) = [c for c in _children(robot.process.pid) if "http_process" in _cmdline(c)]
+    robot.stop()
+    assert until(lambda: not Path(f"/proc/{worker}").exists(), 10.0)
+    assert until(lambda: not Path(f"/proc/{http}").exists(), 10.0)
+
+
 def test_without_gl_the_camera_answers_503_and_the_robot_still_runs(
     emulator: Callable[..., Robot], monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -95,8 +108,6 @@ def test_without_gl_the_camera_answers_503_and_the_robot_still_runs(
 
 
 def _children(pid: int) -> list[int]:
-    from pathlib import Path
-
     out = []
     for task in Path(f"/proc/{pid}/task").iterdir():
         out += [int(c) for c in (task / "children").read_text().split()]
@@ -104,8 +115,6 @@ def _children(pid: int) -> list[int]:
 
 
 def _cmdline(pid: int) -> str:
-    from pathlib import Path
-
     return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
 
 

@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import os
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -13,7 +14,7 @@ from rtde_emu.controller.world import capture_world
 from rtde_emu.physics import kinematics as kin
 from rtde_emu.physics.mujoco_plant import DEFAULT_SCENE, MujocoPlant
 from rtde_emu.physics.robots import UR3E
-from rtde_emu.server.camera import RenderWorker
+from rtde_emu.server.camera import RenderWorker, gl_backends, spawn_worker
 
 HOME = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
 # tool pointing down with the wrist camera (49 mm along tool x, i.e. base -x) over the cube
@@ -131,3 +132,22 @@ def test_a_launched_worker_starts_in_the_background_and_close_stops_one_still_st
     assert not Path(f"/proc/{pid}").exists()  # stopped and reaped
     w.start()  # after close, nothing starts again
     assert not w.available and not _children() - before
+
+
+def test_a_worker_started_elsewhere_and_handed_over_draws_and_ends_with_its_pipes() -> None:
+    # the emulator starts the HTTP process's worker and hands it over (server/http_process.py):
+    # here this process plays both parts, handing over copies of the pipes' ends
+    proc = spawn_worker(DEFAULT_SCENE, "ur3e", None, gl_backends()[0])
+    assert not isinstance(proc, str), proc
+    assert proc.stdin is not None and proc.stdout is not None
+    w = RenderWorker(DEFAULT_SCENE)
+    w.adopt(gl_backends()[0], proc.pid, os.dup(proc.stdin.fileno()), os.dup(proc.stdout.fileno()))
+    proc.stdin.close()
+    proc.stdout.close()
+    before = _children()
+    assert w.launch() is None and _children() == before  # it starts no second worker
+    w.start()
+    assert w.available, w.error
+    assert np.asarray(_frame(w, HOME), dtype=float).std() > 10
+    w.close()  # its pipes closed: the worker ends, and its parent waits for it
+    assert proc.wait(timeout=10) is not None
