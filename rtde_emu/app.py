@@ -178,8 +178,10 @@ async def start(
     fd_plan = raise_fd_limit()
     # port 4242 (wrist camera, world endpoint and live view) is an HTTP process of its own (its
     # work would compete with the tick for the GIL); frames render in that process's render
-    # worker. It starts first, so that its interpreter and the worker's GL context come up
-    # while the scene compiles here: the camera's first frame comes sooner after the ports open.
+    # worker. Both start once the robot is built, right before its ports open: their start-up
+    # (about 1.3 s of CPU together) then runs while the ports open and is over soon after,
+    # without slowing the build itself, which on two cores it did (by ~0.1 s) when it ran
+    # beside it. Port 4242 is bound first, so that a taken port fails before anything runs.
     scene = config.scene if config.physics == "mujoco" and camera else None
     off = "no MuJoCo scene" if camera else "switched off (--no-camera)"
     local = "127.0.0.1" if config.host in ("", "0.0.0.0", "::") else config.host
@@ -194,10 +196,10 @@ async def start(
         limit=fd_plan.limits["camera/HTTP"],
         warn=lambda text: print(f"rtde-emu: warning: {text}", file=sys.stderr, flush=True),
     )
-    http.spawn_early()
     try:
         if controller is None:
             controller = build_controller(config, build_plant(config))
+        http.spawn_early()
         emu = await _open_ports(config, controller, http, fd_plan, tick=tick)
     except BaseException:
         http.discard()

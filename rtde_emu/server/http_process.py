@@ -28,14 +28,14 @@ close. A child that dies is started again (its listening socket never closed), a
 ``MAX_RESTARTS`` times, each logged. The child exits when the bridge closes, so it never
 outlives the emulator.
 
-*The render worker* (server/camera.py) needs about a second of CPU to start (MuJoCo, a GL
+*The render worker* (server/camera.py) needs about 0.8 s of CPU to start (MuJoCo, a GL
 context, llvmpipe's shaders), more than a client waits for its first frame. So the emulator
-starts it together with the child, before it builds the robot, rather than the child at its
-first request or at its own start (0.15-0.2 s later): the worker comes up while the robot's
-ports open and the child imports aiohttp, and the child talks to it over the pipes it was
-handed (``--worker``). It is the emulator's child, so the emulator waits for it, and stops it
-when the HTTP process ends (with a restarted process comes a new worker). Where it cannot
-start (no GL, say) the child finds out and says why, as before.
+starts it together with the child (app.py: once the robot is built, right before its ports
+open), rather than the child at its first request or at its own start (0.15-0.2 s later):
+the worker comes up while the ports open and the child imports aiohttp, and the child talks
+to it over the pipes it was handed (``--worker``). It is the emulator's child, so the emulator
+waits for it, and stops it when the HTTP process ends (with a restarted process comes a new
+worker). Where it cannot start (no GL, say) the child finds out and says why, as before.
 """
 
 from __future__ import annotations
@@ -125,9 +125,9 @@ class HttpProcess:
         return int(self.listener.getsockname()[1])
 
     def spawn_early(self) -> None:
-        """Start the HTTP process now, before the robot exists: its interpreter and its render
-        worker (GL context, scene) come up while the emulator builds the controller, and its
-        questions wait on the bridge until :meth:`start`. :meth:`discard` undoes it."""
+        """Start the HTTP process and its render worker now, before the robot's ports open:
+        they come up while the emulator opens them, and the process's questions wait on the
+        bridge until :meth:`start`. :meth:`discard` undoes it."""
         ours, theirs = socket.socketpair()
         try:
             self._proc = self._spawn(theirs)
@@ -195,7 +195,7 @@ class HttpProcess:
             if self.cell is not None:
                 args += ["--cell", self.cell]
             # The render worker starts here, beside the HTTP process rather than by it (which
-            # would be 0.15-0.2 s later): its start-up, about a second of CPU, then runs while
+            # would be 0.15-0.2 s later): its start-up, about 0.8 s of CPU, then runs while
             # this process opens the robot's ports, and the process gets the ends of its pipes.
             backends = gl_backends()
             started = (
