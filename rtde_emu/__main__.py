@@ -12,7 +12,43 @@ import sys
 import tomllib
 from pathlib import Path
 
-import rtde_emu.physics.headless  # noqa: F401  # isort: skip - first: this process never renders
+SUBCOMMANDS = ("cell", "fault", "fleet", "plan", "record", "plot")
+
+
+def start_camera_early(argv: list[str]) -> None:
+    """The wrist camera's render worker, started before this program's imports (about 0.9 s,
+    then the build): its own set-up (about 0.8 s of CPU) runs beside them, so the first frame is
+    ready about when the ports open instead of a second after (server/camera.py). Reads only
+    what the worker draws (``--scene``, ``--robot``, ``--physics``, ``--no-camera``), with the
+    light modules that read them; anything it cannot read is left to :func:`parse_args`, and a
+    worker started for another scene than the robot's is stopped, not used."""
+    if argv[:1] and argv[0] in SUBCOMMANDS or {"-h", "--help", "--version"} & set(argv):
+        return
+    from rtde_emu.config import DEFAULT_SCENE, scene_path
+    from rtde_emu.physics.robots import robot_model
+    from rtde_emu.server.camera import start_early
+
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument("--scene", default=None)
+    p.add_argument("--robot", default="ur3e")
+    p.add_argument("--physics", default="mujoco")
+    p.add_argument("--no-camera", action="store_true")
+    try:
+        a = p.parse_known_args(argv)[0]
+        if a.no_camera or a.physics != "mujoco":
+            return
+        scene = DEFAULT_SCENE if a.scene is None else scene_path(a.scene)
+        start_early(scene, robot_model(a.robot).key)
+    except (SystemExit, ValueError, argparse.ArgumentTypeError, OSError):
+        return  # parse_args says what is wrong
+
+
+# Only when this module is the program (python -m rtde_emu, or the rtde-emu script), and first
+if __name__ == "__main__" or Path(sys.argv[0]).name == "rtde-emu":
+    start_camera_early(sys.argv[1:])
+
+# isort: skip - the first import of MuJoCo: this process never renders
+import rtde_emu.physics.headless  # noqa: F401  # isort: skip
 from rtde_emu import __version__, versions
 from rtde_emu.app import run, run_cell
 from rtde_emu.config import DEFAULT_SCENE, Config, Ports, builtin_scenes, scene_path
@@ -452,7 +488,7 @@ def cell_main(argv: list[str]) -> int:
 
 def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else argv
-    if args[:1] == ["cell"]:
+    if args[:1] == ["cell"]:  # SUBCOMMANDS
         output.install()  # a long-running server: its output must never hold it
         sys.exit(cell_main(args[1:]))
     if args[:1] == ["fault"]:

@@ -14,7 +14,9 @@ imports ~0.3 s, the GL and MuJoCo render contexts ~0.4 s, llvmpipe compiling its
 first draw ~0.05 s), more than a client waits for its first frame. So it is started with the
 HTTP process, not at the first request: the emulator starts it beside that process, which
 takes it over (:meth:`RenderWorker.adopt`, server/http_process.py); else the process starts it
-itself (:meth:`RenderWorker.launch`). The worker draws one frame for nothing
+itself (:meth:`RenderWorker.launch`). Started as a program (``rtde-emu``), the emulator starts
+it earlier still, before its own imports (about 0.9 s: :func:`start_early`), and the HTTP
+process is handed that one (:func:`take_early`). The worker draws one frame for nothing
 (``SceneRenderer.warm_up``) before it says it is ready, and a request finds it waiting. This
 module imports neither NumPy nor GL nor asyncio: the worker imports what it draws with, and the
 emulator, which starts it, nothing it does not need.
@@ -365,6 +367,41 @@ class _Handed:
         return None  # not ours to wait for: the pipes' end tells that it is gone
 
 
+# The worker the program's entry started before its imports (rtde_emu/__main__.py), with what
+# it was started for: (scene, robot, cell, GL backend). One per process, taken once.
+_early: tuple[tuple[str, str, str, str], subprocess.Popen[bytes]] | None = None
+
+
+def start_early(scene: Path, robot: str, cell: str | None = None) -> None:
+    """Start the render worker for ``scene`` now, at the program's entry: its set-up (about
+    0.8 s of CPU) then runs on the other core while this process imports and builds the robot
+    (about 1 s), and the first frame is ready about when the ports open. The HTTP process takes
+    it over (:func:`take_early`); one never taken ends with this process (the worker exits when
+    its parent does, or at the end of its pipes)."""
+    global _early
+    backends = gl_backends()
+    if _early is not None or not backends:
+        return
+    proc = spawn_worker(scene, robot, cell, backends[0])
+    if isinstance(proc, subprocess.Popen):
+        _early = ((str(Path(scene).resolve()), robot, cell or "", backends[0]), proc)
+
+
+def take_early(
+    scene: Path, robot: str, cell: str | None, backend: str
+) -> subprocess.Popen[bytes] | None:
+    """The worker :func:`start_early` started, if it was for this scene, arm, cell and
+    backend (else it is stopped: a worker drawing another scene is of no use); once."""
+    global _early
+    early, _early = _early, None
+    if early is None:
+        return None
+    if early[0] == (str(Path(scene).resolve()), robot, cell or "", backend):
+        return early[1]
+    _stop(early[1])
+    return None
+
+
 def launch_from_args(argv: list[str]) -> RenderWorker:
     """The HTTP process's render worker, launched (:meth:`RenderWorker.launch`): its scene,
     arm and cell from that process's command line (``--scene``, ``--robot``, ``--cell``,
@@ -427,7 +464,7 @@ def _orphan_watch() -> threading.Event:
     def watch() -> None:
         while not done.wait(0.1):
             if os.getppid() != parent:
-                os._exit(1)
+                os.kill(os.getpid(), signal.SIGKILL)  # at once: no clean-up is owed
 
     threading.Thread(target=watch, name="orphan-watch", daemon=True).start()
     return done

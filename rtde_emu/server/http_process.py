@@ -53,7 +53,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from rtde_emu.server import framing
-from rtde_emu.server.camera import gl_backends, launch_from_args, spawn_worker
+from rtde_emu.server.camera import gl_backends, launch_from_args, spawn_worker, take_early
 from rtde_emu.server.limits import PORT_LIMITS, ConnectionGate
 from rtde_emu.server.robot_source import CAMERA_PORT, HubSource, RobotSource
 
@@ -198,9 +198,10 @@ class HttpProcess:
             # would be 0.15-0.2 s later): its start-up, about 0.8 s of CPU, then runs while
             # this process opens the robot's ports, and the process gets the ends of its pipes.
             backends = gl_backends()
-            started = (
-                spawn_worker(self.scene, self.robot, self.cell, backends[0]) if backends else ""
-            )
+            started: subprocess.Popen[bytes] | str = ""
+            if backends:  # the one the program's entry started, else a new one
+                early = take_early(self.scene, self.robot, self.cell, backends[0])
+                started = early or spawn_worker(self.scene, self.robot, self.cell, backends[0])
             if not isinstance(started, str):
                 worker = started
                 ends = (worker.stdin.fileno(), worker.stdout.fileno())  # type: ignore[union-attr]

@@ -151,3 +151,40 @@ def test_a_worker_started_elsewhere_and_handed_over_draws_and_ends_with_its_pipe
     assert np.asarray(_frame(w, HOME), dtype=float).std() > 10
     w.close()  # its pipes closed: the worker ends, and its parent waits for it
     assert proc.wait(timeout=10) is not None
+
+
+def test_a_worker_started_at_the_program_entry_is_handed_over_once_and_only_for_its_scene(
+    tmp_path: Path,
+) -> None:
+    # rtde-emu starts the render worker before its imports (__main__.start_camera_early); the
+    # HTTP process gets it only if it draws the robot's scene, arm and cell, and only once
+    from rtde_emu.__main__ import start_camera_early
+    from rtde_emu.server import camera
+
+    backend = gl_backends()[0]
+    before = _children()
+    start_camera_early(["--no-camera"])
+    start_camera_early(["--physics", "kinematic"])
+    start_camera_early(["fleet", "--robots", "2"])
+    assert _children() == before and camera.take_early(DEFAULT_SCENE, "ur3e", None, backend) is None
+    start_camera_early(["--robot", "UR5E", "--host", "127.0.0.9"])  # the arm as a user spells it
+    (pid,) = _children() - before
+    proc = camera.take_early(DEFAULT_SCENE, "ur5e", None, backend)
+    assert proc is not None and proc.pid == pid
+    assert camera.take_early(DEFAULT_SCENE, "ur5e", None, backend) is None  # taken
+    w = RenderWorker(DEFAULT_SCENE, robot="ur5e")
+    assert proc.stdin is not None and proc.stdout is not None
+    w.adopt(backend, proc.pid, os.dup(proc.stdin.fileno()), os.dup(proc.stdout.fileno()))
+    proc.stdin.close()
+    proc.stdout.close()
+    w.start()
+    assert w.available, w.error
+    w.close()
+    assert proc.wait(timeout=10) is not None
+    # one started for another scene is stopped, not used
+    other = tmp_path / "other.xml"
+    other.write_text(DEFAULT_SCENE.read_text())
+    start_camera_early(["--scene", str(other)])
+    (pid,) = _children() - before
+    assert camera.take_early(DEFAULT_SCENE, "ur3e", None, backend) is None
+    assert not Path(f"/proc/{pid}").exists()  # stopped and reaped
