@@ -209,19 +209,15 @@ class ForceControl:
             return memo[2]
         w = np.array(plant.tcp_wrench(), dtype=float)
         if self._has_tool:
-            mass, com, g, p_site, fl = plant.tool_gravity()  # type: ignore[attr-defined]
             # in floats: this runs every tick, and numpy's cross costs ~10 us a call here
-            (r0, r1, r2), o = fl[:3, :3].tolist(), fl[:3, 3].tolist()
-            gx, gy, gz = g.tolist()
-            sx, sy, sz = p_site.tolist()
+            mass, com, (gx, gy, gz), (sx, sy, sz), (r0, r1, r2), o = plant.tool_gravity_floats()  # type: ignore[attr-defined]
             m_decl = float(c.arm.payload)
             frx, fry, frz = mass * gx, mass * gy, mass * gz  # the real tool's weight
             fdx, fdy, fdz = m_decl * gx, m_decl * gy, m_decl * gz  # the declared payload's
             cx, cy, cz = (float(v) for v in c.arm.payload_cog)
             tx, ty, tz = (float(v) for v in c.arm.tcp[:3])
             # lever arms from the tool's site: the real centre of mass, the declared one
-            ax, ay, az = (float(v) for v in com)
-            ax, ay, az = ax - sx, ay - sy, az - sz
+            ax, ay, az = com[0] - sx, com[1] - sy, com[2] - sz
             bx = r0[0] * cx + r0[1] * cy + r0[2] * cz + o[0] - sx
             by = r1[0] * cx + r1[1] * cy + r1[2] * cz + o[1] - sy
             bz = r2[0] * cx + r2[1] * cy + r2[2] * cz + o[2] - sz

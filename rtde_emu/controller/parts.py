@@ -20,6 +20,7 @@ so they read and change the parts directly; none of them imports the controller.
 from __future__ import annotations
 
 import collections
+import math
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from typing import Any, Protocol
@@ -134,7 +135,7 @@ class ArmSetpoint:
             self.target_qdd = np.zeros(6)
             plant.set_joint_target(self.target_q, self.target_qd, self.target_qdd)
             return str(exc)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+        if not _finite(q, qd):
             self.motion = None
             return "Motion planner produced a non-finite joint setpoint"
         self.target_q = np.asarray(q, dtype=float)
@@ -162,6 +163,15 @@ class ArmSetpoint:
             self.target_qdd = ZERO6
             plant.set_joint_target(self.target_q, ZERO6, ZERO6)
             self.held_q = self.target_q
+
+
+def _finite(q: np.ndarray | Sequence[float], qd: np.ndarray | Sequence[float]) -> bool:
+    """Every value of ``q`` and ``qd`` finite: a NaN or an infinity makes their sum NaN or
+    infinite (a sum of finite values of joint size cannot overflow). About 1 us, against
+    numpy's ``all(isfinite)`` at 10 us on this machine; it runs every tick of a move."""
+    a = q.tolist() if isinstance(q, np.ndarray) else q
+    b = qd.tolist() if isinstance(qd, np.ndarray) else qd
+    return math.isfinite(sum(a) + sum(b))
 
 
 class ProgramSlot:

@@ -144,6 +144,9 @@ come to rest and ``actual_q`` would jitter at 1e-17 instead of standing still.""
 _WARNING_NAMES = tuple(mujoco.mjtWarning(i).name for i in range(int(mujoco.mjtWarning.mjNWARNING)))
 
 Vector = NDArray[np.float64]
+Floats3 = list[float]
+# the flange sensor's inputs in floats (MujocoPlant.tool_gravity_floats)
+ToolGravity = tuple[float, Floats3, Floats3, Floats3, tuple[Floats3, Floats3, Floats3], Floats3]
 Vec6 = tuple[float, float, float, float, float, float]
 
 
@@ -813,6 +816,38 @@ class MujocoPlant:
         fl[:3, 3] = rt @ (d.site_xpos[self._site_tool0] - o)
         value = (mass, com, rt @ self._m.opt.gravity, rt @ (d.site_xpos[self._site_tcp] - o), fl)
         self._cache["tool"] = (self._generation, value)
+        return value
+
+    def tool_gravity_floats(self) -> ToolGravity:
+        """:meth:`tool_gravity` in Python floats, for the flange sensor's model, which runs
+        every tick: ``(mass, com, gravity, site tcp, rotation rows of tool0, origin of
+        tool0)``. With the base at the world's origin (the usual mounting) it is read straight
+        from MuJoCo's arrays, about 3 us against the arrays' 26 us on this machine."""
+        hit = self._cache.get("tool_f")
+        if hit is not None and hit[0] == self._generation:
+            return hit[1]  # type: ignore[return-value]
+        if self._base_is_world:
+            d = self._d
+            mass = self._tool_mass
+            if mass <= 0.0:
+                com = [0.0, 0.0, 0.0]
+            elif len(self._tool_roots) == 1:
+                com = d.subtree_com[self._tool_roots[0]].tolist()
+            else:
+                com = (self._tool_weights @ d.subtree_com[self._tool_roots]).tolist()
+            r = d.site_xmat[self._site_tool0].tolist()
+            rows = (r[0:3], r[3:6], r[6:9])
+            value = (
+                mass, com, self._m.opt.gravity.tolist(), d.site_xpos[self._site_tcp].tolist(),
+                rows, d.site_xpos[self._site_tool0].tolist(),
+            )  # fmt: skip
+        else:
+            mass, com_a, g_a, site_a, fl = self.tool_gravity()
+            value = (
+                mass, com_a.tolist(), g_a.tolist(), site_a.tolist(),
+                tuple(fl[:3, :3].tolist()), fl[:3, 3].tolist(),
+            )  # fmt: skip
+        self._cache["tool_f"] = (self._generation, value)
         return value
 
     def tool_body_names(self) -> frozenset[str]:

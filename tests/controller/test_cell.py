@@ -100,3 +100,28 @@ def test_a_cell_refuses_arms_with_the_same_name_and_a_scene_with_its_own_arm(tmp
     with pytest.raises(PhysicsError, match="letters, digits"):
         CellWorld(HANDOVER, [CellArm(UR5E, "a/b")])
     np.testing.assert_equal(len(CellWorld(HANDOVER, [CellArm(UR5E, "solo")]).plants), 1)
+
+
+def test_each_arms_flange_sensor_weighs_its_tool_in_its_own_base_frame() -> None:
+    # the right arm's base is turned by pi: its sensor's readings are in that base frame,
+    # as a lone arm's are in its own. With the declared payload at zero, each sensor reads
+    # its tool's weight straight down its base z (the tool hangs below the flange at home)
+    world, cell, (left, right) = _pair()
+    cell.run_for(0.2)
+    for c in (left, right):
+        assert max(abs(f) for f in c.snapshot().actual_TCP_force) < 1e-6  # payload matched
+    for c in (left, right):
+        c.arm.payload = 0.0
+    cell.run_for(0.01)
+    for c, plant in zip((left, right), world.plants, strict=True):
+        mass = plant.tool_gravity()[0]
+        fx, fy, fz = c.snapshot().actual_TCP_force[:3]
+        assert (fx, fy, fz) == pytest.approx((0.0, 0.0, -9.81 * mass), abs=1e-6)
+        floats = plant.tool_gravity_floats()
+        arrays = plant.tool_gravity()
+        assert floats[0] == arrays[0]
+        for got, want in zip(floats[1:4], arrays[1:4], strict=True):
+            assert got == want.tolist()
+        assert (
+            list(floats[4]) == arrays[4][:3, :3].tolist() and floats[5] == arrays[4][:3, 3].tolist()
+        )

@@ -6,6 +6,8 @@ robot_mode, runtime state) and the safety-mode robot messages that go out on 300
 
 from __future__ import annotations
 
+import math
+
 from rtde_emu.controller.controller import Controller
 from rtde_emu.controller.modes import PROTECTIVE_UNLOCK_DELAY_S
 from rtde_emu.state import (
@@ -106,3 +108,35 @@ def test_releases_without_a_stop_are_refused_and_change_nothing() -> None:
     do(c, c.protective_stop("x"))  # type: ignore[arg-type]
     assert do(c, c.safeguard_stop()) is False  # type: ignore[arg-type]
     assert c.snapshot().safety_mode is SafetyMode.PROTECTIVE_STOP
+
+
+class _Diverging:
+    """A motion whose setpoint turns NaN, then infinite, on given ticks (the guard's cases)."""
+
+    done = False
+    speed_scale = 1.0
+
+    def __init__(self, q0: list[float], bad_at: int, bad: float, in_speed: bool) -> None:
+        self.q, self.n, self.bad_at, self.bad, self.in_speed = list(q0), 0, bad_at, bad, in_speed
+
+    def step(self, dt: float) -> tuple[list[float], list[float], list[float]]:
+        self.n += 1
+        q, qd = list(self.q), [0.0] * 6
+        if self.n >= self.bad_at:
+            (qd if self.in_speed else q)[3] = self.bad
+        return q, qd, [0.0] * 6
+
+
+def test_a_motion_that_produces_a_non_finite_setpoint_is_a_protective_stop_the_arm_holds() -> None:
+    for bad, in_speed in ((float("nan"), False), (float("inf"), True), (-float("inf"), False)):
+        c = kinematic()
+        c.run_for(0.1)
+        held = list(c.snapshot().target_q)
+        c.arm.motion = _Diverging(held, 5, bad, in_speed)  # type: ignore[assignment]
+        c.run_for(0.1)
+        s = c.snapshot()
+        assert s.safety_mode is SafetyMode.PROTECTIVE_STOP, (bad, in_speed)
+        assert all(math.isfinite(v) for v in s.target_q + s.actual_q)
+        assert max(abs(a - b) for a, b in zip(s.target_q, held, strict=True)) < 1e-9
+        texts = [t for t, _ in safety_messages(c)]
+        assert texts == ["Motion planner produced a non-finite joint setpoint"], texts
