@@ -201,6 +201,8 @@ class MujocoPlant:
             raise PhysicsError("the RK4 integrator cannot be split into mj_step1/mj_step2")
         self._m = model
         self._d = data
+        # MuJoCo's warning counters, a view of this MjData's own memory (read after every tick)
+        self._warnings = data.warning.number
         self._h = float(model.opt.timestep)
         if shared is None and OBJECT_SLEEP:  # module docstring; a cell's world stays awake
             model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
@@ -915,8 +917,8 @@ class MujocoPlant:
         return inv
 
     def _check_warnings(self) -> None:
-        counts = self._d.warning.number
-        if counts.any():
+        counts = self._warnings  # any() of its list: 0.4 us, against 4.5 us for numpy's
+        if any(counts.tolist()):
             hit = [f"{_WARNING_NAMES[i]} (x{int(c)})" for i, c in enumerate(counts) if c]
             raise PhysicsError(f"MuJoCo warning at t={self._d.time:.4f} s: {', '.join(hit)}")
 
