@@ -113,6 +113,7 @@ class _Piece:
     q_start: Vec
     q_end: Vec
     p_end: Vec  # TCP transform at the waypoint (4x4)
+    ramps: tuple[float, float] | None = None  # _ramps, once computed (a piece is planned once)
 
     @property
     def end(self) -> float:
@@ -143,11 +144,26 @@ def _path_speed(piece: _Piece, tau: float) -> float:
 
 def _ramps(piece: _Piece) -> tuple[float, float]:
     """(acceleration time, deceleration time) of a segment's speed profile."""
+    if piece.ramps is None:
+        piece.ramps = _find_ramps(piece)
+    return piece.ramps
+
+
+def _find_ramps(piece: _Piece) -> tuple[float, float]:
     d = piece.motion.duration
     if d <= 0.0:
         return 0.0, 0.0
     ts = np.linspace(0.0, d, _SPEED_SAMPLES + 1)
-    speeds = np.array([_path_speed(piece, float(t)) for t in ts])
+    m = piece.motion
+    rates = m.path_rates(ts.tolist()) if type(m) in (JointMotion, LinearMotion) else None
+    if rates is not None:
+        # a line in joint space or a straight tool path: its speed (joints' largest, or the
+        # TCP's linear plus angular) is the path speed |ds/dt| times a constant of the move,
+        # so the ramps are those of the profile: 1.5 us a sample instead of 60 (two twists and
+        # their norms), which made a blended move's append cost 24 ms in its tick
+        speeds = np.abs(rates)
+    else:
+        speeds = np.array([_path_speed(piece, float(t)) for t in ts])
     peak = float(np.max(speeds))
     if peak <= 0.0:
         return 0.0, 0.0

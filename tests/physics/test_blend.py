@@ -196,3 +196,57 @@ def test_invalid_specs_are_rejected() -> None:
         MoveSpec(kind="movel", target=(0.0,) * 6, is_pose=True, a=1.0, v=1.0, r=-0.1)
     with pytest.raises(ValueError):
         plan_sequence(UR3E, HOME, [])
+
+
+def test_a_blends_overlap_uses_the_ramps_of_each_moves_own_joint_and_tool_speeds() -> None:
+    # the overlap of a blend lasts at most segment k's deceleration and segment k+1's
+    # acceleration; those ramps are read from the speed profile. Against the moves' own
+    # speeds sampled the long way (largest joint speed of a movej, TCP linear plus angular
+    # speed of a movel/movep) they are the same numbers, bit for bit
+    from rtde_emu.physics.blend import _PEAK_FRACTION, _SPEED_SAMPLES, _plan_piece, _ramps
+    from rtde_emu.physics.robots import robot_model
+    from rtde_emu.physics.trajectory.planned import LinearMotion
+
+    def sampled(motion: Motion) -> tuple[float, float]:
+        d = motion.duration
+        ts = np.linspace(0.0, d, _SPEED_SAMPLES + 1)
+        if isinstance(motion, LinearMotion):
+            tw = [motion.tcp_twist_at(float(t)) for t in ts]
+            speeds = np.array([np.linalg.norm(w[:3]) + np.linalg.norm(w[3:]) for w in tw])
+        else:
+            speeds = np.array([np.max(np.abs(motion.sample(float(t))[1])) for t in ts])
+        hit = np.nonzero(speeds >= _PEAK_FRACTION * np.max(speeds))[0]
+        return float(ts[hit[0]]), float(d - ts[hit[-1]])
+
+    rng = np.random.default_rng(3)
+    tcp = (0.0, 0.0, 0.1, 0.0, 0.0, 0.0)
+    checked = 0
+    for key in ("ur3e", "ur10", "ur20"):
+        model = robot_model(key)
+        q0 = np.array([0.1, -1.4, 1.5, -1.6, -1.57, 0.2])
+        p0 = np.array(fk_tcp(model, q0, tcp))
+        for i in range(9):
+            kind = ("movej", "movel", "movep")[i % 3]
+            t = 2.5 if i in (3, 4) else 0.0  # a move given a duration: a slower trapezoid
+            a, v = float(rng.uniform(0.3, 2.0)), float(rng.uniform(0.05, 0.5))
+            if kind == "movej":
+                target, is_pose = tuple(q0 + rng.uniform(-0.5, 0.5, 6)), False
+            else:
+                target = tuple(p0 + np.r_[rng.uniform(-0.08, 0.08, 3), rng.uniform(-0.2, 0.2, 3)])
+                is_pose = True
+            spec = MoveSpec(
+                kind=kind,
+                target=target,
+                is_pose=is_pose,
+                a=a,
+                v=v,
+                t=t if kind != "movep" else 0.0,
+                r=0.01,
+            )
+            try:
+                piece = _plan_piece(model, q0, spec, tcp)
+            except MotionError:
+                continue  # out of reach from q0: nothing to compare
+            assert _ramps(piece) == sampled(piece.motion), (key, spec)
+            checked += 1
+    assert checked >= 20

@@ -99,6 +99,13 @@ class _PlannedMotion:
         """Setpoint at motion time ``t`` (unscaled derivatives), without advancing."""
         raise NotImplementedError
 
+    def path_rates(self, ts: list[float]) -> list[float] | None:
+        """The plan's path speed ``ds/dt`` at each motion time of ``ts`` (unscaled, times
+        within the plan): the joint or tool speeds are it times the move's constant direction
+        (a line's ``u``, a straight tool path's unit twist). None where no single path
+        parameter drives the joints."""
+        return self._seg.rates(ts)
+
     def _stop_from(self, s: float, sd: float, a: float, what: str) -> None:
         """Replace the profile by a stop from path position ``s`` and speed ``sd`` at ``a``."""
         stopping = stop_along(self._t, s, sd, a, self.speed_scale, self._s_end, what)
@@ -137,6 +144,11 @@ class JointMotion(_PlannedMotion):
     def duration(self) -> float:
         """Total motion time of the current plan [s] (at speed_scale 1)."""
         return float(self._nd.duration) if self._nd is not None else self._seg.end
+
+    def path_rates(self, ts: list[float]) -> list[float] | None:
+        if self._nd is not None:  # a 6-DOF Ruckig trajectory: each joint its own profile
+            return None
+        return super().path_rates(ts)
 
     def sample(self, t: float) -> Setpoint:
         """Position, velocity, acceleration at motion time ``t`` (unscaled derivatives)."""

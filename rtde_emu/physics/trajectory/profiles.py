@@ -57,6 +57,14 @@ class Segment:
         p, v, a = self.traj.at_time(max(0.0, tau))
         return p[0], v[0], a[0]
 
+    def rates(self, ts: list[float]) -> list[float]:
+        """``ds/dt`` at each motion time of ``ts`` (as :meth:`at` gives it), in one loop."""
+        traj = self.traj
+        if traj is None:
+            return [0.0] * len(ts)
+        t0, duration, at_time = self.t0, traj.duration, traj.at_time
+        return [0.0 if t - t0 >= duration else at_time(max(0.0, t - t0))[1][0] for t in ts]
+
 
 REST = Segment(0.0, None, 0.0)
 """The profile of a motion that does not move: at rest at ``s = 0``."""
