@@ -543,6 +543,7 @@ TICKS_AFTER_START = 10
 MOVE_ROUNDS = 5
 BLENDED = "movel r=0.02"  # also measured to its end: the blends start the next moves
 MOVE_START_LIMIT_US = 1000.0
+PERIOD_NS = 2_000_000  # the controller's tick
 
 
 def move_starts(rounds: int = MOVE_ROUNDS) -> dict[str, dict[str, float]]:
@@ -554,9 +555,12 @@ def move_starts(rounds: int = MOVE_ROUNDS) -> dict[str, dict[str, float]]:
     ``rounds``, and the most CPU time one of those ticks took (the emulator's own work, whatever
     the machine's load); for BLENDED also the ticks after those, to the program's end. Every
     round resets the robot first. The controller has a planner thread, as in the emulator
-    (controller/planning.py): a move starts in the first tick after its plan is ready."""
+    (controller/planning.py): a move starts in the first tick after its plan is ready. The
+    ticks run on a 2 ms grid inside the tick gate, as the runner runs them: the planner works
+    between them (back to back, it could only work during them)."""
     from rtde_emu.app import build_controller, build_plant
     from rtde_emu.config import Config
+    from rtde_emu.controller.planning import TICK_GATE
     from rtde_emu.server.worker import DaemonWorker
 
     cfg = Config()
@@ -578,10 +582,16 @@ def move_starts(rounds: int = MOVE_ROUNDS) -> dict[str, dict[str, float]]:
             c.load_script(text)
             ticks: list[tuple[float, float]] = []
             started = None
+            due = pc()
             while len(ticks) < 1500:
+                # on the emulator's 2 ms grid, as its runner ticks: the planner works between
+                # the ticks and gives way during them (controller/planning.py)
+                due += PERIOD_NS
                 t0, u0 = pc(), cpu()
-                s = c.tick()
+                with TICK_GATE:
+                    s = c.tick()
                 ticks.append(((pc() - t0) / 1e3, (cpu() - u0) / 1e3))
+                time.sleep(max(0.0, (due - pc()) / 1e9))
                 if started is None and any(abs(v) > 1e-9 for v in s.target_qd):
                     started = len(ticks) - 1
                 if started is None:

@@ -13,7 +13,7 @@ import math
 from collections.abc import Callable
 
 from rtde_emu.controller.parts import ArmSetpoint
-from rtde_emu.controller.planning import PlannedMotion, PlanRefusal
+from rtde_emu.controller.planning import PendingAppend, PlannedMotion, PlanRefusal
 from rtde_emu.physics.blend import SequenceMotion
 from rtde_emu.script import RobotApiError
 from rtde_emu.state import TICK_S
@@ -129,6 +129,63 @@ class BlendHandle:
     def is_done(self) -> bool:
         seq = self._seq
         return self._arm.motion is not seq or seq.elapsed >= self._at
+
+
+BLEND_LEAD_S = 0.02
+"""How long before the arm enters a blend zone a blended move planned off the tick returns
+(controller/planning.py): the next move, planned off the tick too, is then ready by the time
+its blend begins, and the path is the one planned in the call (a plan takes a few
+milliseconds: ``bench/headroom.py --only 8``). A real controller, too, plans the next
+waypoint before the arm reaches the blend and runs the program ahead of the arm there; its
+exact lead is not documented, so this is the emulator's choice. A move without a blend radius
+returns when it ends, as ever, and without a planner (tests stepping the controller) a blended
+move returns at the blend's entry, with no lead."""
+
+
+class PlannedBlendHandle:
+    """Handle of a blended move planned off the tick (controller/planning.py): the first of a
+    sequence (``first``: the plan is the sequence, the slot holds it meanwhile) or a segment
+    appended to the running one (``pending``). Not done while planned; then done
+    :data:`BLEND_LEAD_S` of the sequence's time before the arm enters its blend zone (at its
+    end when ``r`` is 0). A plan that failed raises its runtime error here, at the call."""
+
+    __slots__ = ("_arm", "_plan", "_pending", "_r")
+
+    def __init__(
+        self,
+        arm: ArmSetpoint,
+        r: float,
+        *,
+        first: PlannedMotion | None = None,
+        pending: PendingAppend | None = None,
+    ) -> None:
+        self._arm = arm
+        self._r = r
+        self._pending = pending
+        plan = first if pending is None else pending.plan
+        assert plan is not None
+        self._plan = plan
+
+    def is_done(self) -> bool:
+        plan = self._plan
+        if plan.error is not None:
+            raise RobotApiError(plan.error)
+        cur = self._arm.motion
+        pending = self._pending
+        index: int | None
+        if pending is None:  # the first move: the plan is the sequence
+            if cur is plan:
+                return False
+            seq, index = plan.planned, 0
+        else:
+            seq, index = pending.seq, pending.index
+            if cur is seq and index is None:
+                return False  # being planned: the arm goes on along the sequence meanwhile
+        if seq is None or cur is not seq or index is None:
+            return True  # replaced (a stop, another move), or dropped with its sequence
+        assert isinstance(seq, SequenceMotion)
+        lead = BLEND_LEAD_S if self._r > 0.0 else 0.0
+        return seq.elapsed >= seq.blend_entry_time(index, self._r) - lead
 
 
 class DoneHandle:

@@ -29,8 +29,9 @@ import numpy as np
 
 from rtde_emu.controller.gripper import RobotiqGripper
 from rtde_emu.controller.modes import ModeMachine
-from rtde_emu.controller.planning import PlannedMotion, PlanRefusal
+from rtde_emu.controller.planning import PendingAppend, PlannedMotion, PlanRefusal
 from rtde_emu.controller.registers import Registers
+from rtde_emu.physics.blend import SequenceMotion
 from rtde_emu.physics.plant import Plant
 from rtde_emu.physics.robots import RobotModel
 from rtde_emu.physics.trajectory import MotionError, plan_stop
@@ -57,6 +58,7 @@ class ArmSetpoint:
         "payload_cog",
         "held_q",
         "jumped",
+        "pending_append",
     )
 
     def __init__(
@@ -77,6 +79,8 @@ class ArmSetpoint:
         self.payload_cog = payload_cog
         self.held_q: np.ndarray | None = None  # the setpoint the plant holds (identity)
         self.jumped = False  # the arm was put elsewhere this tick: no previous snapshot
+        # the next segment of the running blended sequence, planned off the tick (planning.py)
+        self.pending_append: PendingAppend | None = None
 
     def begin_stop(self, decel: float) -> None:
         """Replace the motion by a stop at ``decel`` rad/s^2 from the current setpoint."""
@@ -110,6 +114,8 @@ class ArmSetpoint:
 
         ``speed_scale`` is the speed slider times the pause ramp: it scales time, not the
         path (the motion reports its own scaled speeds)."""
+        if self.pending_append is not None:
+            self._settle_append(self.pending_append)
         motion = self.motion
         if motion is None or not powered:
             if not powered:
@@ -148,6 +154,31 @@ class ArmSetpoint:
         if not force_sets_target:  # else the force controller's setpoint replaces it
             plant.set_joint_target(self.target_q, self.target_qd, self.target_qdd)
         return None
+
+    def _settle_append(self, pending: PendingAppend) -> None:
+        """Attach the planned segment to its sequence once its plan is back (it starts in this
+        tick); forget it when the sequence is no longer the motion or is stopping. A plan that
+        failed is the runtime error its handle raises at the call."""
+        seq = pending.seq
+        assert isinstance(seq, SequenceMotion)
+        if self.motion is not seq or seq.stopping:
+            self.pending_append = None
+            seq.pending = False
+            return
+        if not pending.plan.poll():
+            return
+        self.pending_append = None
+        seq.pending = False
+        if pending.plan.error is None:
+            pending.index = seq.attach(pending.plan.planned)  # type: ignore[arg-type]
+
+    def finish_append(self) -> None:
+        """Wait for the segment being planned and attach it now (a second blended move comes
+        while one is planned: from another thread; the order of the moves is kept)."""
+        pending = self.pending_append
+        if pending is not None:
+            pending.plan.wait()
+            self._settle_append(pending)
 
     def _hold(self, plant: Plant, force_sets_target: bool) -> None:
         if force_sets_target:  # force mode or freedrive sets the setpoint instead

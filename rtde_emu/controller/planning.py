@@ -11,6 +11,19 @@ not change, zero speed). The first tick after the plan is ready puts the planned
 slot and steps it: the move runs exactly as if it had been planned in that tick, only later by
 the planning time (a few ticks).
 
+Blended moves (``r > 0``) are planned off the tick too. The first one starts a sequence as a
+lone move does (the arm holds until it is planned). Each next one is a segment appended to the
+running sequence (physics/blend.py): the tick only admits it (the overlapping-blend check), the
+planner plans it (:class:`PendingAppend`), and the first tick after the plan is ready attaches
+it, where it starts at once or where its blend begins if that is later. Meanwhile the arm goes
+on along the sequence. A blended move planned so returns a little before the arm enters its
+blend zone (``handles.BLEND_LEAD_S``), so that the next move is planned by the time the blend
+begins: the path is then the one planned in the call. A plan later than that starts the blend
+late (a shorter blend, within the same zone); one that comes after the arm has reached the last
+waypoint makes the arm wait there at rest, and the segment starts from it: what a controller
+does when the next waypoint comes too late. Before, the whole planning ran in the tick:
+5-25 ms, that tick late for every client.
+
 A plan that fails is answered as the synchronous call answers it: a tool-space move the arm
 cannot make ends in a protective stop (``PlanRefusal.PROTECTIVE_STOP``), a movec it cannot make is
 a runtime error at the movec (``PlanRefusal.RUNTIME_ERROR``, raised by the motion handle, which the
@@ -26,10 +39,12 @@ another move from another script thread) drops the plan: its result is never use
 from __future__ import annotations
 
 import enum
+import threading
 from collections.abc import Callable
-from concurrent.futures import Executor, Future
+from concurrent.futures import Executor, Future, wait
 from typing import Any
 
+from rtde_emu.physics import pacing
 from rtde_emu.physics.trajectory import MotionError
 
 
@@ -51,6 +66,16 @@ class PlannedMotion:
         self.error: str | None = None  # the plan's MotionError / ValueError text, once failed
         self.planned: object | None = None  # the motion, once ready
 
+    def wait(self) -> None:
+        """Block until the plan has come back (its result is read by :meth:`poll`); from the
+        tick, which the plan would otherwise wait for (:class:`TickGate`)."""
+        future = self._future
+
+        def done() -> None:
+            wait([future])
+
+        TICK_GATE.hurry(done)
+
     def poll(self) -> bool:
         """True once the plan has come back (``planned`` or ``error`` set)."""
         if self.planned is not None or self.error is not None:
@@ -67,13 +92,88 @@ class PlannedMotion:
         return True
 
 
+class PendingAppend:
+    """A segment of a blended sequence being planned off the tick (see the module docstring):
+    the sequence, the plan, and the segment's index once the tick attached it."""
+
+    __slots__ = ("seq", "plan", "index")
+
+    def __init__(self, seq: object, plan: PlannedMotion) -> None:
+        self.seq = seq
+        self.plan = plan
+        self.index: int | None = None
+
+
+class TickGate:
+    """The ticks in progress in this process (every runner's: controller/runner.py enters it
+    around a tick, its streams and its settle). A plan on the planner's thread waits at its
+    checkpoints (physics/pacing.py) until none is: the planning never competes with a tick
+    for the interpreter lock, and takes the time between ticks instead. Entering and leaving
+    cost the tick about 1 us."""
+
+    def __init__(self) -> None:
+        self._cond = threading.Condition(threading.Lock())
+        self._busy = 0
+        self._hurry = 0  # a tick waits for a plan (PlannedMotion.wait): plans do not give way
+
+    def __enter__(self) -> None:
+        with self._cond:
+            self._busy += 1
+
+    def __exit__(self, *exc: object) -> None:
+        with self._cond:
+            self._busy -= 1
+            if not self._busy:
+                self._cond.notify_all()
+
+    def wait_idle(self) -> None:
+        """Return once no tick is in progress (at once when none is), or a tick waits for a
+        plan."""
+        if not self._busy:  # read without the lock: at worst one checkpoint's work late
+            return
+        with self._cond:
+            while self._busy and not self._hurry:
+                self._cond.wait()
+
+    def hurry(self, wait: Callable[[], None]) -> None:
+        """``wait()`` for a plan from inside a tick: the plans stop giving way meanwhile (they
+        would wait for this very tick)."""
+        with self._cond:
+            self._hurry += 1
+            self._cond.notify_all()
+        try:
+            wait()
+        finally:
+            with self._cond:
+                self._hurry -= 1
+
+
+TICK_GATE = TickGate()
+_paced = threading.local()  # .on: this thread's plan gives way to the ticks
+
+
+def _give_way() -> None:
+    if getattr(_paced, "on", False):
+        TICK_GATE.wait_idle()
+
+
+def _paced_plan(plan: Callable[[], object]) -> object:
+    _paced.on = True
+    try:
+        return plan()
+    finally:
+        _paced.on = False
+
+
 def submit_plan(
     planner: Executor | None, plan: Callable[[], object], refusal: PlanRefusal
 ) -> PlannedMotion | None:
-    """``plan`` on the planner's thread, or None when there is none (plan in the call)."""
+    """``plan`` on the planner's thread, giving way to the ticks at its checkpoints; or None
+    when there is no planner (plan in the call)."""
     if planner is None:
         return None
+    pacing.set_checkpoint(_give_way)
     try:
-        return PlannedMotion(planner.submit(plan), refusal)
+        return PlannedMotion(planner.submit(_paced_plan, plan), refusal)
     except RuntimeError:  # the planner was shut down (the emulator is stopping)
         return None

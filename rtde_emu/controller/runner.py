@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from rtde_emu.controller.cell import Cell
 from rtde_emu.controller.clock import Clock, MonotonicClock
 from rtde_emu.controller.controller import Controller
+from rtde_emu.controller.planning import TICK_GATE
 from rtde_emu.state import RobotState
 
 log = logging.getLogger(__name__)
@@ -107,15 +108,16 @@ class Runner:
                 if late > period:
                     stats.late_ticks += 1
                 stats.max_late_s = max(stats.max_late_s, late)
-                if self.cell is not None:
-                    self.cell.tick()  # every arm of the world, one physics step (cell.py)
-                else:
-                    c = self.controller
-                    assert c is not None
-                    snap = c.tick(settle=False)
-                    if self.on_tick is not None:
-                        self.on_tick(snap)  # the streams first ...
-                    c.settle()  # ... then wake whoever waits for a command
+                with TICK_GATE:  # planning waits meanwhile (controller/planning.py)
+                    if self.cell is not None:
+                        self.cell.tick()  # every arm of the world, one physics step (cell.py)
+                    else:
+                        c = self.controller
+                        assert c is not None
+                        snap = c.tick(settle=False)
+                        if self.on_tick is not None:
+                            self.on_tick(snap)  # the streams first ...
+                        c.settle()  # ... then wake whoever waits for a command
                 stats.ticks += 1
                 n += 1
                 stats.busy_s += clock.now() - start

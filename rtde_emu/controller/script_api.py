@@ -48,6 +48,7 @@ from rtde_emu.controller.handles import (
     CycleHandle,
     DoneHandle,
     MotionHandleImpl,
+    PlannedBlendHandle,
     PlannedHandle,
     StoppedHandle,
     TimedHandle,
@@ -55,7 +56,7 @@ from rtde_emu.controller.handles import (
 )
 from rtde_emu.controller.modes import SCRIPT_PROTECTIVE_STOP_CODE
 from rtde_emu.controller.parts import RobotCore
-from rtde_emu.controller.planning import PlannedMotion, PlanRefusal, submit_plan
+from rtde_emu.controller.planning import PendingAppend, PlannedMotion, PlanRefusal, submit_plan
 from rtde_emu.controller.script_devices import Devices
 from rtde_emu.controller.tracking import Tracking
 from rtde_emu.controller.watchdogs import RtdeWatchdogs
@@ -273,7 +274,8 @@ class ScriptApi:
         return self._start(motion)
 
     # ---- blends: URScript issues one move at a time; a move with r > 0 returns when the arm
-    # enters its blend zone, and the next move is appended to the running sequence there.
+    # enters its blend zone (with a planner: handles.BLEND_LEAD_S before), and the next move
+    # is appended to the running sequence there (planned off the tick: controller/planning.py)
     def _blending(self) -> bool:
         m = self._c.arm.motion
         return isinstance(m, SequenceMotion) and not m.done and m.last_r > 0.0
@@ -289,28 +291,51 @@ class ScriptApi:
         r: float,
     ) -> MotionHandle:
         c = self._c
+        arm = c.arm
         _check_vector(np.asarray(target, dtype=float), kind)
         try:
             spec = MoveSpec(kind=kind, target=tuple(target), is_pose=is_pose, a=a, v=v, t=t, r=r)
-            seq = c.arm.motion
+            if self._blending():
+                arm.finish_append()  # one being planned (another thread's move) goes first
+            seq = arm.motion
             if self._blending():
                 assert isinstance(seq, SequenceMotion)
-                index = seq.append(spec)
+                admitted = seq.admit(spec)
                 for text, (code, arg) in zip(
                     seq.warnings[self._warned :], seq.warning_codes[self._warned :], strict=True
                 ):
                     c.publish(MessageKind.ERROR_CODE, text, code=code, argument=arg, level=2)
                 self._warned = len(seq.warnings)
-                if index is None:  # overlapping blend: this waypoint is skipped
+                if not admitted:  # overlapping blend: this waypoint is skipped
                     return DoneHandle()
-                return BlendHandle(c.arm, seq, seq.blend_entry_time(index, r))
-            seq = plan_sequence(c.model, c.arm.target_q, [spec], tcp=c.arm.tcp)
+                appending = seq
+                planned = submit_plan(
+                    c.planner, lambda: appending.plan_next(spec), PlanRefusal.RUNTIME_ERROR
+                )
+                if planned is not None:  # the arm goes on meanwhile (controller/planning.py)
+                    seq.pending = True
+                    arm.pending_append = PendingAppend(seq, planned)
+                    return PlannedBlendHandle(arm, r, pending=arm.pending_append)
+                index = seq.attach(seq.plan_next(spec))
+                return BlendHandle(arm, seq, seq.blend_entry_time(index, r))
+            model, q0, tcp = c.model, arm.target_q.copy(), arm.tcp
+
+            def plan() -> SequenceMotion:
+                first = plan_sequence(model, q0, [spec], tcp=tcp)
+                first.last_r = r
+                first.blend_entry_time(0, r)  # its blend zone, found here rather than in a tick
+                return first
+
+            self._warned = 0
+            first = submit_plan(c.planner, plan, PlanRefusal.RUNTIME_ERROR)
+            if first is not None:  # the arm holds until it is planned, as for a lone move
+                arm.motion = first
+                return PlannedBlendHandle(arm, r, first=first)
+            seq = plan()
         except (MotionError, ValueError) as exc:
             raise RobotApiError(str(exc)) from exc
-        seq.last_r = r
-        self._warned = 0
         self._start(seq)
-        return BlendHandle(c.arm, seq, seq.blend_entry_time(0, r))
+        return BlendHandle(arm, seq, seq.blend_entry_time(0, r))
 
     def stopj(self, a: float) -> MotionHandle:
         c = self._c

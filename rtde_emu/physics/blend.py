@@ -54,6 +54,7 @@ from rtde_emu.physics.kinematics import (
     jacobian,
     pose_to_matrix,
 )
+from rtde_emu.physics.pacing import checkpoint
 from rtde_emu.physics.robots import RobotModel
 from rtde_emu.physics.trajectory.limits import jump_error, jumping_joint
 from rtde_emu.physics.trajectory.motion import TICK, Motion, MotionError, Setpoint, Vec
@@ -114,6 +115,7 @@ class _Piece:
     q_end: Vec
     p_end: Vec  # TCP transform at the waypoint (4x4)
     ramps: tuple[float, float] | None = None  # _ramps, once computed (a piece is planned once)
+    within: tuple[float, float] | None = None  # (r, _time_within for r), once computed
 
     @property
     def end(self) -> float:
@@ -173,6 +175,12 @@ def _find_ramps(piece: _Piece) -> tuple[float, float]:
 
 def _time_within(model: RobotModel, piece: _Piece, r: float, tcp: FloatVec) -> float:
     """Time left on a segment once its TCP comes within ``r`` of the segment's end point."""
+    if piece.within is None or piece.within[0] != r:
+        piece.within = (r, _find_time_within(model, piece, r, tcp))
+    return piece.within[1]
+
+
+def _find_time_within(model: RobotModel, piece: _Piece, r: float, tcp: FloatVec) -> float:
     d = piece.motion.duration
     goal = piece.p_end[:3, 3]
 
@@ -183,6 +191,7 @@ def _time_within(model: RobotModel, piece: _Piece, r: float, tcp: FloatVec) -> f
         return d
     lo, hi = 0.0, d  # dist(lo) > r >= dist(hi)
     for _ in range(40):
+        checkpoint()  # beside the tick: give way to it (physics/pacing.py)
         mid = 0.5 * (lo + hi)
         if dist(mid) > r:
             lo = mid
@@ -221,6 +230,9 @@ class SequenceMotion:
         self.speed_scale = 1.0
         # online blending (URScript runs one move at a time): blend radius of the last move
         self.last_r = 0.0
+        # a next segment is being planned (off the tick): the sequence is not done at its end
+        # but holds there, at rest, until the segment is attached or the wait is given up
+        self.pending = False
 
     def blend_entry_time(self, index: int, r: float) -> float:
         """Sequence time at which segment ``index`` enters the blend zone of radius ``r``."""
@@ -237,7 +249,19 @@ class SequenceMotion:
         whose blend would overlap the previous one is skipped with UR's warning (returns None),
         as ``plan_sequence`` does; the check against the move after it cannot be made online.
         Returns the new segment's index. Raises MotionError when the move cannot be planned.
+
+        The same in three steps, for a controller that plans off its tick: :meth:`admit` (in
+        the tick: the skip check), :meth:`plan_next` (anywhere: the planning, which reads only
+        what the last segment's planning fixed), :meth:`attach` (in the tick, once planned).
         """
+        if not self.admit(spec):
+            return None
+        return self.attach(self.plan_next(spec))
+
+    def admit(self, spec: MoveSpec) -> bool:
+        """Whether ``spec`` will be appended: False when its blend overlaps the last one's
+        (skipped, UR's warning added to ``warnings``). Raises MotionError on a stopping
+        sequence."""
         if self._stop is not None or not self._pieces:
             raise MotionError(f"{spec.kind}: cannot blend into a stopping motion")
         last = self._pieces[-1]
@@ -252,14 +276,34 @@ class SequenceMotion:
             code, arg, text = BLEND_SKIPPED[spec.kind]
             self.warnings.append(text)
             self.warning_codes.append((code, arg))
-            return None
+            return False
+        return True
+
+    def plan_next(self, spec: MoveSpec) -> tuple[_Piece, float, float]:
+        """Plan ``spec`` as the segment after the last one: ``(piece, overlap, r)``, for
+        :meth:`attach`. Reads the last segment's goal, duration, ramps and blend zone (fixed
+        once it was planned) and nothing the tick changes, so it may run on another thread
+        while the sequence is stepped; the piece's own ramps and its zone for ``spec.r`` are
+        computed here too, so that attaching it and its handle cost the tick nothing."""
+        last = self._pieces[-1]
+        r_last = self.last_r
         piece = _plan_piece(self._model, last.q_end, spec, self._tcp)
-        overlap = _overlap(self._model, last, piece, self.last_r, self._tcp)
+        overlap = _overlap(self._model, last, piece, r_last, self._tcp)
+        if spec.r > 0.0 and piece.motion.duration > 0.0:
+            _time_within(self._model, piece, spec.r, self._tcp)
+        return piece, overlap, spec.r
+
+    def attach(self, planned: tuple[_Piece, float, float]) -> int:
+        """Append a segment :meth:`plan_next` planned; returns its index. It starts now, or
+        where its blend starts if that is later."""
+        piece, overlap, r = planned
+        last = self._pieces[-1]
         piece.t0 = max(self._t, last.end - overlap)
         self._tool_blend.append(last.linear and piece.linear)
         self._pieces.append(piece)
         self._duration = piece.end
-        self.last_r = spec.r
+        self.last_r = r
+        self.pending = False
         return len(self._pieces) - 1
 
     @property
@@ -276,7 +320,12 @@ class SequenceMotion:
     def done(self) -> bool:
         if self._stop is not None:
             return self._stop.done
-        return self._t >= self._duration
+        return self._t >= self._duration and not self.pending
+
+    @property
+    def stopping(self) -> bool:
+        """A stop (stopj/stopl, a protective stop) took over: nothing can be appended."""
+        return self._stop is not None
 
     @property
     def segments(self) -> tuple[JointMotion | LinearMotion, ...]:

@@ -4,6 +4,8 @@ answer it; a plan overtaken by a stop is dropped."""
 
 from __future__ import annotations
 
+import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import Executor, Future
 from typing import Any
@@ -12,8 +14,10 @@ import numpy as np
 import pytest
 
 from rtde_emu.controller.controller import Controller
+from rtde_emu.physics.blend import MoveSpec, plan_sequence
 from rtde_emu.physics.mujoco_plant import MujocoPlant
-from rtde_emu.state import MessageKind, RuntimeState
+from rtde_emu.state import TICK_S, MessageKind, RuntimeState
+from tests.support.polling import until
 
 MOVEL = (
     "def m():\n  p0 = get_actual_tcp_pose()\n"
@@ -147,3 +151,161 @@ def test_a_plan_overtaken_by_a_stop_is_dropped(how: str) -> None:
     c.run_for(0.5)
     assert c.snapshot().target_q == q0
     assert c.snapshot().runtime_state is RuntimeState.STOPPED
+
+
+BLENDED = (
+    "def b():\n  p0 = get_actual_tcp_pose()\n"
+    "  movel(pose_trans(p0, p[0.05, 0, 0, 0, 0, 0]), a=1.2, v=0.25, r=0.02)\n"
+    '  textmsg("corner 1")\n'
+    "  movel(pose_trans(p0, p[0.05, 0.05, 0, 0, 0, 0]), a=1.2, v=0.25, r=0.02)\n"
+    '  textmsg("corner 2")\n'
+    "  movel(p0, a=1.2, v=0.25)\n"
+    '  textmsg("back")\nend\n'
+)
+
+
+def _texts(c: Controller) -> list[str]:
+    return [m.text for m in c.drain_messages(0) if m.kind is MessageKind.TEXT]
+
+
+def _run_planning_after(c: Controller, planner: HeldPlanner, ticks: int, total: int) -> list:
+    """Tick ``total`` times; a plan asked for is made ``ticks`` ticks later. Returns the
+    snapshots."""
+    asked: dict[int, int] = {}
+    out = []
+    for n in range(total):
+        if planner.jobs and id(planner.jobs[-1][0]) not in asked:
+            asked[id(planner.jobs[-1][0])] = n
+        if planner.jobs and n - min(asked[id(f)] for f, _ in planner.jobs) >= ticks:
+            planner.run()
+        out.append(c.tick())
+    return out
+
+
+def test_blended_moves_are_planned_off_the_tick_and_the_arm_goes_on_meanwhile() -> None:
+    # each blended move is planned off the tick (the first as a lone move: the arm holds;
+    # the next ones while the arm goes on along the sequence, asked for a little before the
+    # blend); with plans that take two ticks the setpoints are those of the whole sequence
+    # planned at once (plan_sequence: every blend where its zone begins), from the tick the
+    # arm starts, and the program says the same as with the planning in the call
+    c0 = _controller()
+    rest = c0.snapshot().target_q
+    x, y, z, rx, ry, rz = c0.snapshot().target_TCP_pose
+    corners = [(x + 0.05, y, z), (x + 0.05, y + 0.05, z), (x, y, z)]
+    radii = [0.02, 0.02, 0.0]
+    text = "def b():\n"
+    for (px, py, pz), r in zip(corners, radii, strict=True):
+        text += (
+            f"  movel(p[{px!r}, {py!r}, {pz!r}, {rx!r}, {ry!r}, {rz!r}], a=1.2, v=0.25, r={r})\n"
+        )
+        text += f'  textmsg("at {px:.3f} {py:.3f}")\n'
+    text += "end\n"
+    c0.load_script(text)
+    c0.run_for(2.4)
+    said = _texts(c0)
+    assert len(said) == 3
+
+    planner = HeldPlanner()
+    c = _controller(planner)
+    c.load_script(text)
+    got = [s.target_q for s in _run_planning_after(c, planner, 2, 1200)]
+    assert _texts(c) == said
+    assert c.snapshot().runtime_state is RuntimeState.STOPPED
+
+    specs = [
+        MoveSpec(kind="movel", target=(*p, rx, ry, rz), is_pose=True, a=1.2, v=0.25, t=0.0, r=r)
+        for p, r in zip(corners, radii, strict=True)
+    ]
+    whole = plan_sequence(c.model, rest, specs, tcp=c.arm.tcp)
+    offline = [tuple(whole.step(TICK_S)[0].tolist()) for _ in range(1100)]
+    b = _first_moving(got, rest)
+    assert b > 0  # the first move waited for its plan
+    n = min(1100, 1200 - b) - 1
+    assert np.array_equal(np.array(got[b : b + n]), np.array(offline[:n]))
+
+
+def test_a_blended_segment_planned_after_the_arm_arrived_starts_from_rest_at_its_waypoint() -> None:
+    # the next segment's plan comes only after the arm reached the waypoint: the sequence
+    # waits there at rest (not done, the program waits at the call), then goes on
+    planner = HeldPlanner()
+    c = _controller(planner)
+    c.load_script(BLENDED)
+    c.run_for(0.02)
+    planner.run()  # the first move
+    for _ in range(600):  # far longer than the first segment
+        c.tick()
+        if planner.jobs:
+            break
+    assert planner.jobs, "the second move was planned in the call"
+    c.run_for(0.8)  # the arm reaches corner 1 and stays there
+    still = c.snapshot()
+    assert still.runtime_state is RuntimeState.PLAYING and max(map(abs, still.target_qd)) == 0.0
+    assert c.tick().target_q == still.target_q
+    for _ in range(4):  # the rest: planned promptly
+        planner.run()
+        c.run_for(0.8)
+    assert _texts(c) == ["corner 1", "corner 2", "back"]
+    assert c.snapshot().runtime_state is RuntimeState.STOPPED
+
+
+def test_a_blended_move_the_arm_cannot_make_is_the_same_runtime_error_once_planned() -> None:
+    unreachable = BLENDED.replace("p[0.05, 0.05, 0, 0, 0, 0]", "p[0.05, 0.05, 2.5, 0, 0, 0]")
+
+    def errors(c: Controller) -> list[tuple[str, int, int]]:
+        return [
+            (m.text, m.line, m.column)
+            for m in c.drain_messages(0)
+            if m.kind is MessageKind.RUNTIME_EXCEPTION
+        ]
+
+    direct = _controller()
+    direct.load_script(unreachable)
+    direct.run_for(2.0)
+    expected = errors(direct)
+    assert expected and expected[0][1] == 5
+
+    planner = HeldPlanner()
+    c = _controller(planner)
+    c.load_script(unreachable)
+    _run_planning_after(c, planner, 3, 1000)
+    assert errors(c) == expected
+    assert c.snapshot().runtime_state is RuntimeState.STOPPED
+
+
+def test_a_plan_gives_way_to_a_tick_in_progress_unless_that_tick_waits_for_it() -> None:
+    # on the planner's thread a plan stops at its checkpoints while a tick runs (the tick
+    # then has the interpreter to itself) and goes on after; a tick that waits for a plan
+    # (a second thread's blended move) lets it through instead of waiting for itself
+    from rtde_emu.controller.planning import TICK_GATE, PlanRefusal, submit_plan
+    from rtde_emu.physics import pacing
+    from rtde_emu.server.worker import DaemonWorker
+
+    steps: list[int] = []
+    started = threading.Event()
+
+    def plan() -> str:
+        started.set()
+        for i in range(3):
+            pacing.checkpoint()
+            steps.append(i)
+        return "planned"
+
+    worker = DaemonWorker("test-planner")
+    try:
+        with TICK_GATE:  # a tick in progress
+            planned = submit_plan(worker, plan, PlanRefusal.RUNTIME_ERROR)
+            assert planned is not None and started.wait(10)
+            time.sleep(0.05)
+            assert steps == []  # held at its first checkpoint
+        assert until(lambda: steps == [0, 1, 2], 10)
+        assert planned.poll() and planned.planned == "planned"
+        steps.clear()
+        started.clear()
+        with TICK_GATE:
+            planned = submit_plan(worker, plan, PlanRefusal.RUNTIME_ERROR)
+            assert planned is not None and started.wait(10)
+            planned.wait()  # the tick waits for it: no deadlock, the plan ran through
+            assert steps == [0, 1, 2] and planned.poll()
+        pacing.checkpoint()  # on a thread that plans nothing: nothing to wait for
+    finally:
+        worker.shutdown(wait=True)

@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 
 from rtde_emu.geometry import FloatVec
 from rtde_emu.physics.kinematics import ik_all, ik_nearest, jacobian, pose_to_matrix, singularity
+from rtde_emu.physics.pacing import checkpoint
 from rtde_emu.physics.robots import RobotModel
 from rtde_emu.physics.trajectory.motion import JointSpeedError, MotionError, Vec
 from rtde_emu.physics.trajectory.profiles import profile_speed
@@ -227,6 +228,7 @@ def path_check(
     worst = 0.0
     too_fast: MotionError | None = None  # raised once the whole path is known to be reachable
     for i in range(1, n + 1):
+        checkpoint()  # beside the tick: give way to it (physics/pacing.py)
         s = length * i / n
         pct = f"at {100 * i / n:.0f}% of the path"
         q_new = ik_nearest(model, path.pose_matrix(s), q, tcp)
