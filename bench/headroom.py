@@ -68,7 +68,7 @@ from typing import Any
 
 from _root import ROOT
 
-from rtde_emu.testing import RobotDidNotStart, launch, stop_process
+from rtde_emu.testing import BOOT_TIMEOUT_S, RobotDidNotStart, launch, stop_process
 from tests.support.rtde import request as _request  # one RTDE handshake helper for all
 
 TICK_S = 0.002
@@ -335,7 +335,11 @@ def free(host: str) -> bool:
 
 
 def start_emulator(
-    host: str, *extra: str, python: str = sys.executable, new_session: bool = False
+    host: str,
+    *extra: str,
+    python: str = sys.executable,
+    new_session: bool = False,
+    timeout: float = BOOT_TIMEOUT_S,
 ) -> tuple[subprocess.Popen[bytes], float]:
     """Start ``python -m rtde_emu``; returns it and the time its dashboard port answered.
     ``new_session``: in a session of its own, as ``rtde-emu fleet`` starts its robots (the
@@ -344,8 +348,9 @@ def start_emulator(
         raise SystemExit(f"{host} is already serving; pick other addresses")
     try:
         proc = launch(
-            host, *extra, python=python, cwd=ROOT, poll_s=0.02, start_new_session=new_session
-        )
+            host, *extra, python=python, cwd=ROOT, poll_s=0.02, start_new_session=new_session,
+            timeout=timeout,
+        )  # fmt: skip
     except RobotDidNotStart as exc:
         raise SystemExit(f"emulator on {host}: {exc}") from None
     return proc, time.monotonic()
@@ -544,6 +549,7 @@ MOVE_ROUNDS = 5
 BLENDED = "movel r=0.02"  # also measured to its end: the blends start the next moves
 MOVE_START_LIMIT_US = 1000.0
 PERIOD_NS = 2_000_000  # the controller's tick
+FLEET_BOOT_S = 240.0  # target 4: the longest an emulator of the fleet may take to serve
 
 
 def move_starts(rounds: int = MOVE_ROUNDS) -> dict[str, dict[str, float]]:
@@ -669,7 +675,12 @@ def start_fleet(hosts: list[str], procs: list[subprocess.Popen[bytes]]) -> list[
     pids: list[int] = []
     failure: BaseException | None = None
     with ThreadPoolExecutor(2) as pool:
-        for fut in [pool.submit(start_emulator, h, new_session=True) for h in hosts]:
+        # a boot beside robots that already take the whole machine at rest (16 on two cores
+        # here) gets what their real-time tick threads leave: more than a lone boot's minute
+        jobs = [
+            pool.submit(start_emulator, h, new_session=True, timeout=FLEET_BOOT_S) for h in hosts
+        ]
+        for fut in jobs:
             try:
                 proc = fut.result()[0]
             except BaseException as exc:  # SystemExit from start_emulator included

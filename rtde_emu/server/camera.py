@@ -338,7 +338,7 @@ def spawn_worker(
     env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
     code = "from rtde_emu.server.camera import render_worker_main; render_worker_main()"
     try:
-        return subprocess.Popen(
+        proc = subprocess.Popen(
             [sys.executable, "-c", code, str(Path(scene).resolve()), robot, cell or ""],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
@@ -347,6 +347,13 @@ def spawn_worker(
         )
     except OSError as exc:
         return str(exc)
+    # the lowest priority from the start: a camera nobody may ever read must not take the CPU
+    # from anything else. On a machine with a core to spare its set-up runs at once all the
+    # same (the first frame is ready about when the ports open); where robots start side by
+    # side (a fleet: 16 starting on two cores) it waits for them instead of slowing them
+    with contextlib.suppress(OSError):
+        os.setpriority(os.PRIO_PROCESS, proc.pid, 19)
+    return proc
 
 
 class _Handed:
@@ -513,9 +520,8 @@ def render_worker_main() -> None:
     except Exception as exc:  # noqa: BLE001 - reported to the parent, which tries another GL
         framing.write_blocking(out, {"ok": False, "error": f"{type(exc).__name__}: {exc}"})
         return
-    # the lowest priority once drawing: the control loop and the servers come first (the
-    # set-up above, a burst of about a second, runs at the priority it was started with, the
-    # emulator's, so that a busy machine does not starve it)
+    # the lowest priority (it was started at it, spawn_worker; a worker started otherwise
+    # lowers itself here): the control loop and the servers come first
     with contextlib.suppress(OSError):
         os.nice(19)
     setting_up.set()

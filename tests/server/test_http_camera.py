@@ -140,6 +140,8 @@ def test_a_worker_started_elsewhere_and_handed_over_draws_and_ends_with_its_pipe
     proc = spawn_worker(DEFAULT_SCENE, "ur3e", None, gl_backends()[0])
     assert not isinstance(proc, str), proc
     assert proc.stdin is not None and proc.stdout is not None
+    # at the lowest priority from its start: its set-up never takes a core from a robot
+    assert os.getpriority(os.PRIO_PROCESS, proc.pid) == 19
     w = RenderWorker(DEFAULT_SCENE)
     w.adopt(gl_backends()[0], proc.pid, os.dup(proc.stdin.fileno()), os.dup(proc.stdout.fileno()))
     proc.stdin.close()
