@@ -285,12 +285,19 @@ class ModbusClient:
 
     def clear(self) -> None:
         """The program stopped: digital outputs with a run-state choice get their stopped
-        value written once (1: low, 2: high, 3: low); every signal then goes."""
+        value written once (1: low, 2: high, 3: low); a write the program asked for that has
+        not gone out yet (its last statement, say) goes out once; every signal then goes."""
         with self._lock:
             final = {}
             for name, sig in self._signals.items():
                 if sig.kind == "digital_output" and sig.runstate in (1, 2, 3):
                     sig.output = [sig.runstate == 2] * sig.count
+                    sig.final = True
+                    sig.next_due = 0.0
+                    final[name] = sig
+                elif sig.output is not None and sig.requested_at >= sig.last_valid:
+                    # asked for after the last exchange began: not on the wire yet, or maybe
+                    # not in the exchange under way; the program's end does not take it back
                     sig.final = True
                     sig.next_due = 0.0
                     final[name] = sig
@@ -473,9 +480,10 @@ class ModbusClient:
                 s.next_due = now + period
             if s.output is not None and period is None and connection == 0:
                 s.next_due = float("inf")
-            if s.requested_at > now:
+            if s.requested_at > now or s.final:
                 # asked for while this exchange was under way (a write while a read was on
-                # the wire): served next, not a period later, when the program may be gone
+                # the wire): served next, not a period later, when the program may be gone;
+                # a last write is due until an exchange that carried it as such is done
                 s.next_due = 0.0
 
     def _send_custom(self, host: str, slave: int, function: int, data: bytes) -> None:

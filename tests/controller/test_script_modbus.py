@@ -12,6 +12,7 @@ from rtde_emu.controller.modbus_client import (
     unpack_bits,
     write_request,
 )
+from tests.support.polling import until
 
 from .netservers import modbus_unit, run_real_time, start_program
 
@@ -199,3 +200,27 @@ def test_runstate_choices_set_digital_outputs_while_running_and_when_stopped() -
             time.sleep(0.01)
         assert unit.coils(0, 2) == [False, False]
         assert len(c.api.devices.modbus) == 0
+
+
+def test_a_write_that_is_the_programs_last_statement_still_reaches_the_unit() -> None:
+    # the program ends in the tick that asks for the write: the signals go with it, but the
+    # write it asked for goes out first (nothing the program sent vanishes); a signal the
+    # program only read goes without another exchange
+    with modbus_unit() as unit:
+        unit.set(3, 30, [5])
+        c = start_program(
+            f"""
+            modbus_add_signal("{unit.host}", 255, 20, 3, "HOLD")
+            modbus_add_signal("{unit.host}", 255, 30, 3, "READ")
+            modbus_set_signal_update_frequency("HOLD", 0)
+            while modbus_get_error("HOLD") != 0 or modbus_get_error("READ") != 0:
+              sleep(0.02)
+            end
+            modbus_set_output_register("HOLD", 4321, False)
+            """,
+            modbus_port=unit.port,
+        )
+        assert run_real_time(c) == []
+        c.tick()  # at once: the tick after the end lets the signals go
+        assert until(lambda: unit.registers(20, 1) == [4321], 10.0), unit.registers(20, 1)
+        assert until(lambda: len(c.api.devices.modbus) == 0, 10.0)  # then every signal went
