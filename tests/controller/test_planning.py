@@ -62,6 +62,15 @@ def _setpoints(c: Controller, ticks: int) -> list[tuple[float, ...]]:
     return [c.tick().target_q for _ in range(ticks)]
 
 
+def errors(c: Controller) -> list[tuple[str, int, int]]:
+    """The runtime exceptions published so far: text, line, column."""
+    return [
+        (m.text, m.line, m.column)
+        for m in c.drain_messages(0)
+        if m.kind is MessageKind.RUNTIME_EXCEPTION
+    ]
+
+
 def _first_moving(setpoints: list[tuple[float, ...]], rest: tuple[float, ...]) -> int:
     return next(i for i, q in enumerate(setpoints) if q != rest)
 
@@ -110,13 +119,6 @@ def test_a_movel_the_arm_cannot_make_is_a_protective_stop_once_planned() -> None
 
 def test_a_movec_the_arm_cannot_make_is_a_runtime_error_at_the_movec() -> None:
     unreachable = MOVEC.replace("p[0.06, 0, 0, 0, 0, 0]", "p[0, 0, 3.0, 0, 0, 0]")
-
-    def errors(c: Controller) -> list[tuple[str, int, int]]:
-        return [
-            (m.text, m.line, m.column)
-            for m in c.drain_messages(0)
-            if m.kind is MessageKind.RUNTIME_EXCEPTION
-        ]
 
     direct = _controller()
     direct.load_script(unreachable)
@@ -250,13 +252,6 @@ def test_a_blended_segment_planned_after_the_arm_arrived_starts_from_rest_at_its
 
 def test_a_blended_move_the_arm_cannot_make_is_the_same_runtime_error_once_planned() -> None:
     unreachable = BLENDED.replace("p[0.05, 0.05, 0, 0, 0, 0]", "p[0.05, 0.05, 2.5, 0, 0, 0]")
-
-    def errors(c: Controller) -> list[tuple[str, int, int]]:
-        return [
-            (m.text, m.line, m.column)
-            for m in c.drain_messages(0)
-            if m.kind is MessageKind.RUNTIME_EXCEPTION
-        ]
 
     direct = _controller()
     direct.load_script(unreachable)
