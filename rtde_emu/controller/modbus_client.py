@@ -292,15 +292,13 @@ class ModbusClient:
             for name, sig in self._signals.items():
                 if sig.kind == "digital_output" and sig.runstate in (1, 2, 3):
                     sig.output = [sig.runstate == 2] * sig.count
-                    sig.final = True
-                    sig.next_due = 0.0
-                    final[name] = sig
-                elif sig.output is not None and sig.requested_at >= sig.last_valid:
-                    # asked for after the last exchange began: not on the wire yet, or maybe
-                    # not in the exchange under way; the program's end does not take it back
-                    sig.final = True
-                    sig.next_due = 0.0
-                    final[name] = sig
+                elif sig.output is None or sig.requested_at < sig.last_valid:
+                    continue
+                # else a write asked for after the last exchange began: not on the wire yet,
+                # or maybe not in the exchange under way; the program's end does not take it back
+                sig.final = True
+                sig.next_due = 0.0
+                final[name] = sig
             self._signals = final
             self._custom.clear()
             if not final:

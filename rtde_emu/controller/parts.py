@@ -161,16 +161,13 @@ class ArmSetpoint:
         failed is the runtime error its handle raises at the call."""
         seq = pending.seq
         assert isinstance(seq, SequenceMotion)
-        if self.motion is not seq or seq.stopping:
-            self.pending_append = None
-            seq.pending = False
-            return
-        if not pending.plan.poll():
-            return
+        if self.motion is seq and not seq.stopping:
+            if not pending.plan.poll():
+                return
+            if pending.plan.error is None:
+                pending.index = seq.attach(pending.plan.planned)  # type: ignore[arg-type]
         self.pending_append = None
         seq.pending = False
-        if pending.plan.error is None:
-            pending.index = seq.attach(pending.plan.planned)  # type: ignore[arg-type]
 
     def finish_append(self) -> None:
         """Wait for the segment being planned and attach it now (a second blended move comes

@@ -69,12 +69,7 @@ class PlannedMotion:
     def wait(self) -> None:
         """Block until the plan has come back (its result is read by :meth:`poll`); from the
         tick, which the plan would otherwise wait for (:class:`TickGate`)."""
-        future = self._future
-
-        def done() -> None:
-            wait([future])
-
-        TICK_GATE.hurry(done)
+        TICK_GATE.hurry(lambda: wait([self._future]))
 
     def poll(self) -> bool:
         """True once the plan has come back (``planned`` or ``error`` set)."""
@@ -135,7 +130,7 @@ class TickGate:
             while self._busy and not self._hurry:
                 self._cond.wait()
 
-    def hurry(self, wait: Callable[[], None]) -> None:
+    def hurry(self, wait: Callable[[], object]) -> None:
         """``wait()`` for a plan from inside a tick: the plans stop giving way meanwhile (they
         would wait for this very tick)."""
         with self._cond:

@@ -17,6 +17,7 @@ from rtde_emu.controller.controller import Controller
 from rtde_emu.physics.blend import MoveSpec, plan_sequence
 from rtde_emu.physics.mujoco_plant import MujocoPlant
 from rtde_emu.state import TICK_S, MessageKind, RuntimeState
+from tests.support.controller import messages
 from tests.support.polling import until
 
 MOVEL = (
@@ -166,10 +167,6 @@ BLENDED = (
 )
 
 
-def _texts(c: Controller) -> list[str]:
-    return [m.text for m in c.drain_messages(0) if m.kind is MessageKind.TEXT]
-
-
 def _run_planning_after(c: Controller, planner: HeldPlanner, ticks: int, total: int) -> list:
     """Tick ``total`` times; a plan asked for is made ``ticks`` ticks later. Returns the
     snapshots."""
@@ -204,14 +201,14 @@ def test_blended_moves_are_planned_off_the_tick_and_the_arm_goes_on_meanwhile() 
     text += "end\n"
     c0.load_script(text)
     c0.run_for(2.4)
-    said = _texts(c0)
+    said = messages(c0)
     assert len(said) == 3
 
     planner = HeldPlanner()
     c = _controller(planner)
     c.load_script(text)
     got = [s.target_q for s in _run_planning_after(c, planner, 2, 1200)]
-    assert _texts(c) == said
+    assert messages(c) == said
     assert c.snapshot().runtime_state is RuntimeState.STOPPED
 
     specs = [
@@ -246,7 +243,7 @@ def test_a_blended_segment_planned_after_the_arm_arrived_starts_from_rest_at_its
     for _ in range(4):  # the rest: planned promptly
         planner.run()
         c.run_for(0.8)
-    assert _texts(c) == ["corner 1", "corner 2", "back"]
+    assert messages(c) == ["corner 1", "corner 2", "back"]
     assert c.snapshot().runtime_state is RuntimeState.STOPPED
 
 
