@@ -488,7 +488,7 @@ def cell_main(argv: list[str]) -> int:
 
 def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else argv
-    if args[:1] == ["cell"]:  # SUBCOMMANDS
+    if args[:1] == ["cell"]:  # these subcommands are SUBCOMMANDS (no early camera)
         output.install()  # a long-running server: its output must never hold it
         sys.exit(cell_main(args[1:]))
     if args[:1] == ["fault"]:

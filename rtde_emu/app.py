@@ -178,7 +178,8 @@ async def start(
     fd_plan = raise_fd_limit()
     # port 4242 (wrist camera, world endpoint and live view) is an HTTP process of its own (its
     # work would compete with the tick for the GIL); frames render in that process's render
-    # worker. Both start once the robot is built, right before its ports open: their start-up
+    # worker (the one rtde-emu started at its entry, if it draws this robot: camera.take_early).
+    # Both start once the robot is built, right before its ports open: their start-up
     # (about 1.3 s of CPU together) then runs while the ports open and is over soon after,
     # without slowing the build itself, which on two cores it did (by ~0.1 s) when it ran
     # beside it. Port 4242 is bound first, so that a taken port fails before anything runs.

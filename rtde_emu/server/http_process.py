@@ -15,7 +15,7 @@ process of its own, at the lowest CPU priority, and draws its frames in the rend
       └ starts the render worker beside the HTTP process and hands it the worker's pipes
 
 *The bridge* (:class:`HttpProcess` in the emulator, :class:`BridgeSource` in the child) is a
-socketpair carrying length-prefixed JSON messages (``_message``), a request id in each. The
+socketpair carrying length-prefixed JSON messages (server/framing.py), a request id in each. The
 child asks for what a page or a frame needs, and only when it needs it: ``qpos`` (the last
 tick's simulation state, which every snapshot already holds: no tick-thread round trip),
 ``world`` (``/world``), ``live`` (a live view sample, 25/s while a page is open) and
@@ -30,10 +30,11 @@ outlives the emulator.
 
 *The render worker* (server/camera.py) needs about 0.8 s of CPU to start (MuJoCo, a GL
 context, llvmpipe's shaders), more than a client waits for its first frame. So the emulator
-starts it together with the child (app.py: once the robot is built, right before its ports
-open), rather than the child at its first request or at its own start (0.15-0.2 s later):
-the worker comes up while the ports open and the child imports aiohttp, and the child talks
-to it over the pipes it was handed (``--worker``). It is the emulator's child, so the emulator
+hands the child a worker already starting: the one ``rtde-emu`` started at its entry, before
+its imports (``camera.take_early``), else one it starts together with the child (app.py: once
+the robot is built, right before its ports open), rather than the child at its first request
+or at its own start (0.15-0.2 s later). The child talks to it over the pipes it was handed
+(``--worker``). It is the emulator's child, so the emulator
 waits for it, and stops it when the HTTP process ends (with a restarted process comes a new
 worker). Where it cannot start (no GL, say) the child finds out and says why, as before.
 """
