@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import http.client
 import json
 import math
@@ -482,6 +483,8 @@ def tick_costs(samples: int, rounds: int = 5) -> dict[str, float]:
             mujoco_plant.OBJECT_SLEEP = True
 
     c, ref = build(False), build(True)
+    gc.freeze()  # what was built lives as long as the process: out of the collector's passes, as
+    # the emulator keeps it once it has started (app.py)
 
     def measure(ctrl: Any, n: int, reference: bool = False) -> list[float]:
         out = []
@@ -577,6 +580,7 @@ def move_starts(rounds: int = MOVE_ROUNDS) -> dict[str, dict[str, float]]:
     switch = sys.getswitchinterval()
     sys.setswitchinterval(0.0002)
     c.run_for(1.0)
+    gc.freeze()  # as the emulator does once it has started (app.py)
     pc, cpu = time.perf_counter_ns, time.thread_time_ns
     names = [*MOVE_PROGRAMS, f"{BLENDED} to its end"]
     worst: dict[str, list[tuple[float, float, int]]] = {name: [] for name in names}

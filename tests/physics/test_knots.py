@@ -78,6 +78,34 @@ def test_the_exact_ik_runs_at_the_knots_only(arm: str, monkeypatch: pytest.Monke
     assert solves < ticks / 3, f"{solves} IK solves in {ticks} ticks"
 
 
+@pytest.mark.parametrize("arm", ["ur3e", "ur10"])
+def test_a_planned_move_starts_on_its_first_span_without_an_ik_of_its_own(
+    arm: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the plan (off the tick, with the emulator's planner) made the first span: the first
+    # tick solves nothing, the next ones one knot each at most (the span after it)
+    model = MODELS[arm]
+    motion = plan_movel(model, HOME, goal_from(arm, (0.12, -0.05, 0.06), 0.15), 1.2, 0.25, 0, TCP)
+    solves: list[int] = []
+    real = planned.ik_nearest
+
+    def counted(*args: object, **kwargs: object) -> object:
+        solves[-1] += 1
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(planned, "ik_nearest", counted)
+    q_exact = HOME.copy()
+    for _ in range(6):
+        solves.append(0)
+        q, _qd, _ = motion.step()
+        monkeypatch.setattr(planned, "ik_nearest", real)
+        q_exact = exact(motion, arm, q_exact)
+        monkeypatch.setattr(planned, "ik_nearest", counted)
+        assert np.max(np.abs(q - q_exact)) < 2 * planned.SPAN_Q_TOLERANCE
+    assert solves[0] == 0, solves
+    assert max(solves) <= 1, solves
+
+
 def test_a_stop_on_the_way_stays_on_the_path_and_ends_still() -> None:
     model = MODELS["ur5e"]
     motion = plan_movel(model, HOME, goal_from("ur5e", (0.2, 0.0, 0.0), 0.0), 1.2, 0.5, 0, TCP)

@@ -21,11 +21,13 @@ rotation leads); each span is checked at its middle against the exact IK and Jac
 off by more than ``SPAN_Q_TOLERANCE`` (1e-8 rad, 10 nm at a metre from the joint) or
 ``SPAN_DQ_TOLERANCE`` is halved, up to ``SPAN_HALVINGS`` times; the next span starts at the
 width that held, twice that where the error left a wide margin (up to ``MAX_KNOT_SPACING``).
-The spans are made ahead, one knot per tick at most (start, end, middle), so no tick pays for
-more than one IK beyond its own setpoint. A tick with no span made (the first ticks of a
-move, after a blend's ``follow``) and a stretch where no span holds (a singularity, a branch
-change, a joint limit, an unreachable pose ahead) solve the exact IK tick by tick, with its
-errors at the tick where they happen. The last tick lands on the goal joints.
+The first span is made with the plan (``check_path``: on the planner's thread when there is
+one, controller/planning.py), the later ones ahead, one knot per tick at most (start, end,
+middle), so no tick pays for more than one IK beyond its own setpoint. A tick with no span
+made (after a blend's ``follow``, a move planned without ``check_path``) and a stretch where
+no span holds (a singularity, a branch change, a joint limit, an unreachable pose ahead)
+solve the exact IK tick by tick, with its errors at the tick where they happen.
+The last tick lands on the goal joints.
 tests/physics/test_knots.py holds every arm, in the ramps and at cruise, to 2e-8 rad of the
 exact IK (up to 1e-8 rad seen) and 1e-5 rad/s of the exact joint speeds (up to 3e-6 seen in
 blends); the TCP stays within a few nanometres of the path. A tick between knots costs a few
@@ -303,6 +305,17 @@ class LinearMotion(_PlannedMotion):
             MotionError: the path is not reachable or crosses a singularity or a joint limit.
         """
         self._q_end = path_check(self._model, self, self._q, n, v_path, a_path)
+        self._prime()
+
+    def _prime(self) -> None:
+        """The first span of knots, made with the plan (module docstring): the move's first
+        ticks then take their setpoints from it instead of solving the IK each, and the
+        spans after it are made ahead from the second tick on, as ever."""
+        if not KNOTS or self._len == 0.0:
+            return
+        self._draft_step()  # the start knot: the exact IK at the path's start
+        while self._draft is not None and self._next is None:
+            self._draft_step()  # the end knot, the middle check, a halving, or giving up
 
     def sample(self, t: float) -> Setpoint:
         """Setpoint at motion time ``t``, solved nearest the last stepped joints (no advance)."""
