@@ -5,11 +5,14 @@ at up to 64 points of a movel or movep, more for a movec): several milliseconds 
 which inside the tick would make that tick late for every client of the 500 Hz streams. A
 real controller also plans a move before it starts it. So, when the controller has a planner
 (:attr:`Controller.planner`, an executor the app gives it: one daemon thread), ``movel``,
-``movep`` and ``movec`` hand their planning to it and return at once; the motion slot holds a
-:class:`PlannedMotion` while the plan is being made, and the arm holds still (its target does
-not change, zero speed). The first tick after the plan is ready puts the planned motion in the
-slot and steps it: the move runs exactly as if it had been planned in that tick, only later by
-the planning time (a few ticks).
+``movep``, ``movec`` and a ``movej`` from rest hand their planning to it and return at once;
+the motion slot holds a :class:`PlannedMotion` while the plan is being made, and the arm holds
+still (its target does not change, zero speed). The first tick after the plan is ready puts the
+planned motion in the slot and steps it: the move runs exactly as if it had been planned in
+that tick, only later by the planning time (a few ticks). A movej's plan is short (a
+trapezoid), but in the tick that also starts the program and wakes the arm's physics it is
+what made that tick late; a movej that takes over a moving arm is still planned in the call,
+from the speed the arm has (holding still meanwhile would jerk it).
 
 Blended moves (``r > 0``) are planned off the tick too. The first one starts a sequence as a
 lone move does (the arm holds until it is planned). Each next one is a segment appended to the

@@ -170,6 +170,18 @@ class ScriptApi:
             return self._blend("movej", target, is_pose, a, v, t, r)
         goal = self._ik(target) if is_pose else np.asarray(target, dtype=float)
         _check_vector(goal, "movej")
+        if not np.any(c.arm.target_qd):
+            # from rest: planned off the tick as a movel is (controller/planning.py); a movej
+            # that takes over a moving arm is planned here, from the speed it has now (the
+            # arm must not hold still in between)
+            model, q0 = c.model, c.arm.target_q.copy()
+            planned = submit_plan(
+                c.planner,
+                lambda: plan_movej(q0, goal, a, v, t, model=model),
+                PlanRefusal.RUNTIME_ERROR,
+            )
+            if planned is not None:
+                return self._start_planned(planned)
         try:
             motion = plan_movej(
                 c.arm.target_q, goal, a, v, t, qd_start=c.arm.target_qd, model=c.model

@@ -31,6 +31,12 @@ MOVEC = (
 )
 
 
+MOVEJ = (
+    "def m():\n  q = get_actual_joint_positions()\n  q[0] = q[0] + 0.4\n  q[2] = q[2] - 0.2\n"
+    '  movej(q, a=1.4, v=1.05)\n  textmsg("there")\nend\n'
+)
+
+
 class HeldPlanner(Executor):
     """An executor whose jobs run when the test says so (a planner thread that takes its
     time), so that the ticks in between are known."""
@@ -96,6 +102,59 @@ def test_the_arm_holds_while_the_plan_is_made_then_moves_as_if_planned_in_the_ca
     n = 400
     assert np.array_equal(np.array(reference[a : a + n]), np.array((held + moving)[b : b + n]))
     assert "there" in [m.text for m in c.drain_messages(0)]
+
+
+def test_a_movej_from_rest_is_planned_off_the_tick_and_runs_as_if_planned_in_the_call() -> None:
+    direct = _controller()
+    rest = direct.snapshot().target_q
+    direct.load_script(MOVEJ)
+    reference = _setpoints(direct, 600)
+
+    planner = HeldPlanner()
+    c = _controller(planner)
+    c.load_script(MOVEJ)
+    held = _setpoints(c, 5)
+    assert planner.jobs, "the movej was planned in the call"
+    assert all(q == rest for q in held) and c.snapshot().target_qd == (0.0,) * 6
+    planner.run()
+    moving = _setpoints(c, 600)
+    a, b = _first_moving(reference, rest), _first_moving(held + moving, rest)
+    assert b > a
+    n = 400
+    assert np.array_equal(np.array(reference[a : a + n]), np.array((held + moving)[b : b + n]))
+    assert "there" in [m.text for m in c.drain_messages(0)]
+
+
+def test_a_movej_the_arm_cannot_make_is_the_same_runtime_error_once_planned() -> None:
+    beyond = MOVEJ.replace("q[2] = q[2] - 0.2", "q[2] = 7.0")  # past the elbow's limit
+    direct = _controller()
+    direct.load_script(beyond)
+    direct.run_for(0.1)
+    expected = errors(direct)
+    assert expected and expected[0][1:] == (5, 3)
+
+    planner = HeldPlanner()
+    c = _controller(planner)
+    c.load_script(beyond)
+    c.run_for(0.1)
+    assert not errors(c) and planner.jobs
+    planner.run()
+    c.run_for(0.1)
+    assert errors(c) == expected
+    assert c.snapshot().runtime_state is RuntimeState.STOPPED
+
+
+def test_a_movej_that_takes_over_a_moving_arm_is_planned_in_the_call() -> None:
+    planner = HeldPlanner()
+    c = _controller(planner)
+    c.load_script(
+        "def m():\n  speedj([0.3, 0, 0, 0, 0, 0], a=1.4, t=0.2)\n"
+        "  movej(get_actual_joint_positions(), a=1.4, v=1.05)\nend\n"
+    )
+    c.run_for(0.2)
+    speeds = [c.tick().target_qd[0] for _ in range(20)]
+    assert not planner.jobs  # no tick held the arm still: it brakes from its speed
+    assert all(v > 0.0 for v in speeds[:5])
 
 
 def test_a_movel_the_arm_cannot_make_is_a_protective_stop_once_planned() -> None:
