@@ -112,7 +112,10 @@ def _check_accel(what: str, a: float) -> None:
 
 def _joint_speeds(model: RobotModel, q: Vec, tcp: FloatVec, twist: Vec, what: str) -> Vec:
     j = jacobian(model, q, tcp)
-    if np.linalg.cond(j) > _CONDITION_LIMIT:
+    # the condition number s_max / s_min, from the singular values (np.linalg.cond computes
+    # the same SVD and costs three times as much with its checks: this runs every tick)
+    sv = np.linalg.svd(j, compute_uv=False)
+    if not float(sv[0]) <= _CONDITION_LIMIT * float(sv[-1]):
         raise MotionError(f"{what}: the robot is at a singularity")
     qd = cast(Vec, np.linalg.solve(j, twist))
     over = np.abs(qd) / np.asarray(model.qd_max)

@@ -9,7 +9,7 @@ from rtde_emu.controller.controller import Controller
 from rtde_emu.physics import kinematics as kin
 from rtde_emu.physics.kinematic_plant import KinematicPlant
 from rtde_emu.state import MessageKind, RuntimeState, SafetyMode
-from tests.support.controller import errors, kinematic, start
+from tests.support.controller import errors, kinematic, messages, start
 
 
 def test_speedj_ramps_holds_and_stops_when_not_renewed() -> None:
@@ -36,6 +36,21 @@ def test_speedl_moves_the_tool_in_a_straight_line() -> None:
     assert end[2] - begin[2] == pytest.approx(0.0275, abs=0.003)  # 0.05 m/s, ramps of 0.1 s
     assert abs(end[0] - begin[0]) < 1e-4 and abs(end[1] - begin[1]) < 1e-4
     assert errors(c) == []
+
+
+def test_speedl_at_a_wrist_singularity_is_a_protective_stop_and_the_arm_stays() -> None:
+    # wrist 2 at zero: wrists 1 and 3 line up, the Jacobian loses a rank
+    singular = (0.0, -1.57, 1.57, -1.57, 0.0, 0.0)
+    c = start(
+        kinematic(),
+        f"def p():\n  movej({list(singular)}, a=3, v=3)\n"
+        "  speedl([0.05, 0, 0, 0, 0, 0], a=0.5, t=0.5)\nend\n",
+    )
+    c.run_for(3.0)
+    snap = c.snapshot()
+    assert snap.safety_mode is SafetyMode.PROTECTIVE_STOP
+    assert "speedl: the robot is at a singularity" in messages(c, MessageKind.SAFETY)
+    assert snap.target_q == pytest.approx(singular, abs=1e-9)
 
 
 def test_servoj_stream_is_followed_and_settles_on_the_last_target() -> None:
