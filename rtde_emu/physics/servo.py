@@ -68,7 +68,9 @@ _CONDITION_LIMIT = 1e8
 
 def _vec(values: FloatVec, what: str) -> Vec:
     v = np.asarray(values, dtype=np.float64).reshape(-1)
-    if v.shape != (6,) or not np.all(np.isfinite(v)):
+    # in floats: a servoj or speedj command comes every tick, and numpy's all(isfinite) on
+    # six values costs more than the check
+    if v.shape != (6,) or not all(map(math.isfinite, v.tolist())):
         raise ValueError(f"{what} needs 6 finite values")
     return v.copy()
 

@@ -411,3 +411,15 @@ def test_a_joint_jumps_when_its_step_beats_the_speed_limit(
     over = jump > JOINT_JUMP_FACTOR * qd_max * dt + 1e-9
     want = int(np.argmax(jump / qd_max)) if over.any() else None
     assert jumping_joint(a, b, qd_max, dt) == want
+
+
+@pytest.mark.parametrize("bad", [[0.1] * 5, [0.1] * 5 + [math.nan], [0.1] * 5 + [-math.inf]])
+def test_a_streamed_target_needs_six_finite_values(bad: list[object]) -> None:
+    from rtde_emu.physics.servo import ServoJointMotion, SpeedJointMotion
+
+    with pytest.raises(ValueError, match="needs 6 finite values"):
+        ServoJointMotion(np.zeros(6), np.zeros(6)).command(bad, 0.002, 0.1, 300)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="needs 6 finite values"):
+        SpeedJointMotion(np.zeros(6), np.zeros(6)).command(bad, 1.0)  # type: ignore[arg-type]
+    # six finite values, nested as a 2 x 3 table, are six values
+    ServoJointMotion(np.zeros(6), np.zeros(6)).command([[0.1] * 3] * 2, 0.002, 0.1, 300)  # type: ignore[arg-type]
