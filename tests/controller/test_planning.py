@@ -82,42 +82,24 @@ def _first_moving(setpoints: list[tuple[float, ...]], rest: tuple[float, ...]) -
     return next(i for i, q in enumerate(setpoints) if q != rest)
 
 
-def test_the_arm_holds_while_the_plan_is_made_then_moves_as_if_planned_in_the_call() -> None:
+@pytest.mark.parametrize("program", [MOVEL, MOVEJ], ids=["movel", "movej from rest"])
+def test_the_arm_holds_while_the_plan_is_made_then_moves_as_if_planned_in_the_call(
+    program: str,
+) -> None:
     direct = _controller()
     rest = direct.snapshot().target_q
-    direct.load_script(MOVEL)
+    direct.load_script(program)
     reference = _setpoints(direct, 600)
 
     planner = HeldPlanner()
     c = _controller(planner)
-    c.load_script(MOVEL)
+    c.load_script(program)
     held = _setpoints(c, 10)  # ten ticks of planning
-    assert planner.jobs, "the movel was planned in the call"
-    assert all(q == held[0] for q in held) and c.snapshot().target_qd == (0.0,) * 6
-    planner.run()
-    moving = _setpoints(c, 600)
-    # the same setpoints, one after the other, from the tick the plan was taken
-    a, b = _first_moving(reference, rest), _first_moving(held + moving, rest)
-    assert b > a
-    n = 400
-    assert np.array_equal(np.array(reference[a : a + n]), np.array((held + moving)[b : b + n]))
-    assert "there" in [m.text for m in c.drain_messages(0)]
-
-
-def test_a_movej_from_rest_is_planned_off_the_tick_and_runs_as_if_planned_in_the_call() -> None:
-    direct = _controller()
-    rest = direct.snapshot().target_q
-    direct.load_script(MOVEJ)
-    reference = _setpoints(direct, 600)
-
-    planner = HeldPlanner()
-    c = _controller(planner)
-    c.load_script(MOVEJ)
-    held = _setpoints(c, 5)
-    assert planner.jobs, "the movej was planned in the call"
+    assert planner.jobs, "the move was planned in the call"
     assert all(q == rest for q in held) and c.snapshot().target_qd == (0.0,) * 6
     planner.run()
     moving = _setpoints(c, 600)
+    # the same setpoints, one after the other, from the tick the plan was taken
     a, b = _first_moving(reference, rest), _first_moving(held + moving, rest)
     assert b > a
     n = 400
