@@ -79,31 +79,73 @@ def test_the_exact_ik_runs_at_the_knots_only(arm: str, monkeypatch: pytest.Monke
 
 
 @pytest.mark.parametrize("arm", ["ur3e", "ur10"])
-def test_a_planned_move_starts_on_its_first_span_without_an_ik_of_its_own(
+def test_a_planned_move_runs_on_the_spans_its_plan_made_without_an_ik_of_its_own(
     arm: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    # the plan (off the tick, with the emulator's planner) made the first span: the first
-    # tick solves nothing, the next ones one knot each at most (the span after it)
+    # the plan (off the tick, with the emulator's planner) made the spans along the path: no
+    # tick solves an IK, and every setpoint is on the exact IK within the tolerance
+    monkeypatch.setattr(planned, "PRIME_SPANS", 64)  # the whole path
     model = MODELS[arm]
     motion = plan_movel(model, HOME, goal_from(arm, (0.12, -0.05, 0.06), 0.15), 1.2, 0.25, 0, TCP)
-    solves: list[int] = []
+    solves = 0
     real = planned.ik_nearest
 
     def counted(*args: object, **kwargs: object) -> object:
-        solves[-1] += 1
+        nonlocal solves
+        solves += 1
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    q_exact = HOME.copy()
+    ticks = 0
+    while not motion.done:
+        monkeypatch.setattr(planned, "ik_nearest", counted)
+        q, _qd, _ = motion.step()
+        monkeypatch.setattr(planned, "ik_nearest", real)
+        ticks += 1
+        if not motion.done:
+            q_exact = exact(motion, arm, q_exact)
+            assert np.max(np.abs(q - q_exact)) < 2 * planned.SPAN_Q_TOLERANCE
+    assert ticks > 300
+    assert solves == 0, f"{solves} IK solves in {ticks} ticks"
+
+
+def test_the_acceleration_ramp_of_a_movel_runs_on_the_spans_of_its_plan(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    model = MODELS["ur3e"]
+    motion = plan_movel(model, HOME, goal_from("ur3e", (0.1, 0.0, 0.05), 0.0), 1.2, 0.25, 0, TCP)
+    solves = 0
+    real = planned.ik_nearest
+
+    def counted(*args: object, **kwargs: object) -> object:
+        nonlocal solves
+        solves += 1
         return real(*args, **kwargs)  # type: ignore[arg-type]
 
     monkeypatch.setattr(planned, "ik_nearest", counted)
+    for _ in range(100):  # 0.2 s at 1.2 m/s^2: 24 mm, still accelerating
+        motion.step()
+    assert motion.segment.at(motion.elapsed)[2] > 0.0
+    assert solves == 0
+
+
+def test_a_path_longer_than_the_planned_spans_goes_on_with_spans_made_by_the_ticks(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setattr(planned, "PRIME_SPANS", 2)
+    model = MODELS["ur5e"]
+    motion = plan_movel(model, HOME, goal_from("ur5e", (0.3, -0.1, 0.1), 0.2), 1.2, 0.25, 0, TCP)
     q_exact = HOME.copy()
-    for _ in range(6):
-        solves.append(0)
+    from_spans = 0
+    while not motion.done:
         q, _qd, _ = motion.step()
-        monkeypatch.setattr(planned, "ik_nearest", real)
-        q_exact = exact(motion, arm, q_exact)
-        monkeypatch.setattr(planned, "ik_nearest", counted)
-        assert np.max(np.abs(q - q_exact)) < 2 * planned.SPAN_Q_TOLERANCE
-    assert solves[0] == 0, solves
-    assert max(solves) <= 1, solves
+        if motion.done:
+            break
+        q_exact = exact(motion, "ur5e", q_exact)
+        err = float(np.max(np.abs(q - q_exact)))
+        assert err < 2 * planned.SPAN_Q_TOLERANCE
+        from_spans += err > 0.0
+    assert from_spans > 400  # most ticks came from spans, far beyond the two the plan made
 
 
 def test_a_stop_on_the_way_stays_on_the_path_and_ends_still() -> None:

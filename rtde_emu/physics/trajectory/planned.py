@@ -21,13 +21,13 @@ rotation leads); each span is checked at its middle against the exact IK and Jac
 off by more than ``SPAN_Q_TOLERANCE`` (1e-8 rad, 10 nm at a metre from the joint) or
 ``SPAN_DQ_TOLERANCE`` is halved, up to ``SPAN_HALVINGS`` times; the next span starts at the
 width that held, twice that where the error left a wide margin (up to ``MAX_KNOT_SPACING``).
-The first span is made with the plan (``check_path``: on the planner's thread when there is
-one, controller/planning.py), the later ones ahead, one knot per tick at most (start, end,
-middle), so no tick pays for more than one IK beyond its own setpoint. A tick with no span
-made (after a blend's ``follow``, a move planned without ``check_path``) and a stretch where
-no span holds (a singularity, a branch change, a joint limit, an unreachable pose ahead)
-solve the exact IK tick by tick, with its errors at the tick where they happen.
-The last tick lands on the goal joints.
+The spans are made with the plan (``check_path``: on the planner's thread when there is one,
+controller/planning.py), up to ``PRIME_SPANS`` of them; any later ones are made ahead by the
+ticks, one knot per tick at most (start, end, middle), so no tick pays for more than one IK
+beyond its own setpoint. A tick with no span made (after a blend's ``follow``, a move planned
+without ``check_path``) and a stretch where no span holds (a singularity, a branch change, a
+joint limit, an unreachable pose ahead) solve the exact IK tick by tick, with its errors at
+the tick where they happen. The last tick lands on the goal joints.
 tests/physics/test_knots.py holds every arm, in the ramps and at cruise, to 2e-8 rad of the
 exact IK (up to 1e-8 rad seen) and 1e-5 rad/s of the exact joint speeds (up to 3e-6 seen in
 blends); the TCP stays within a few nanometres of the path. A tick between knots costs a few
@@ -36,6 +36,7 @@ float operations per joint instead of an IK and a 6x6 solve (bench/headroom.py, 
 
 from __future__ import annotations
 
+import collections
 import math
 from typing import cast
 
@@ -64,6 +65,11 @@ SPAN_DQ_TOLERANCE = 1e-7
 """Largest error of ``dq/ds`` [rad per path unit] at a span's middle (at 1 m/s: 1e-7 rad/s)."""
 SPAN_HALVINGS = 4
 """Times a span that misses the tolerances is halved before the ticks solve it one by one."""
+PRIME_SPANS = 8
+"""Spans a plan makes along its path (``LinearMotion.check_path``); beyond, the ticks make
+them, one knot a tick. Eight spans of a UR3e movel near home are 4 cm of path (5 mm each):
+its acceleration ramp at a = 1.2 m/s^2 to 0.25 m/s; they add 1.2 ms to a 1.9 ms plan, where
+all twenty of its 11 cm would add 3.6 ms to the time the arm holds before it moves."""
 
 
 class _PlannedMotion:
@@ -240,7 +246,7 @@ class LinearMotion(_PlannedMotion):
         self._pose_template = np.eye(4)
         self._twist_unit = np.concatenate([dp, dw]) / length if length > 0.0 else np.zeros(6)
         self._span: _Span | None = None  # the knots around the setpoint (module docstring)
-        self._next: _Span | None = None  # the span after it, made ahead
+        self._ahead: collections.deque[_Span] = collections.deque()  # the spans after it
         self._draft: _Draft | None = None  # the next span being made, a knot a tick
         self._s = 0.0  # path parameter of the last setpoint
         self._exact_until = 0.0  # the ticks solve one by one up to here
@@ -308,14 +314,25 @@ class LinearMotion(_PlannedMotion):
         self._prime()
 
     def _prime(self) -> None:
-        """The first span of knots, made with the plan (module docstring): the move's first
-        ticks then take their setpoints from it instead of solving the IK each, and the
-        spans after it are made ahead from the second tick on, as ever."""
+        """The spans of knots along the path, up to ``PRIME_SPANS`` of them, made with the
+        plan (module docstring): the move's ticks then take their setpoints from them instead
+        of solving the IK. They are the spans the ticks would make one knot at a time, in the
+        same order from the same knots. A span that cannot be made (a singularity ahead, a
+        branch change) ends them there; the ticks go on from it as ever."""
         if not KNOTS or self._len == 0.0:
             return
-        self._draft_step()  # the start knot: the exact IK at the path's start
-        while self._draft is not None and self._next is None:
-            self._draft_step()  # the end knot, the middle check, a halving, or giving up
+        for _ in range(PRIME_SPANS * (2 * SPAN_HALVINGS + 3)):
+            gave_up = self._exact_until
+            self._draft_step(PRIME_SPANS)  # a start, end or middle knot, or a halving
+            if self._exact_until != gave_up or (self._draft is None and not self._ahead):
+                return  # no span from here (or no start knot): the ticks solve it
+            last = self._ahead[-1] if self._ahead else None
+            if (
+                self._draft is None
+                and last is not None
+                and (last.s_b >= self._len - 1e-9 or len(self._ahead) >= PRIME_SPANS)
+            ):
+                return  # the path is covered, or as much of it as the plan makes
 
     def sample(self, t: float) -> Setpoint:
         """Setpoint at motion time ``t``, solved nearest the last stepped joints (no advance)."""
@@ -344,7 +361,8 @@ class LinearMotion(_PlannedMotion):
         self._qd = np.asarray(qd, dtype=np.float64).copy()
         self._s = self._seg.at(self._t)[0]
         # q need not lie on this path: the next span starts from its IK
-        self._span = self._next = self._draft = None
+        self._span = self._draft = None
+        self._ahead.clear()
 
     def _knot(self, s: float, q_near: Vec) -> tuple[Vec, Vec] | None:
         """The exact joints at path parameter ``s`` (IK nearest ``q_near``) and ``dq/ds``."""
@@ -357,14 +375,15 @@ class LinearMotion(_PlannedMotion):
             return None
         return q, cast(Vec, dq)
 
-    def _draft_step(self) -> None:
-        """One knot (at most) of the span that comes after the current one (module docstring:
-        the tick that needs a span finds it made by the ticks before)."""
-        if self._next is not None or self._len == 0.0:
+    def _draft_step(self, ahead: int = 1) -> None:
+        """One knot (at most) of the span after the last one made, while fewer than ``ahead``
+        are made ahead of the current one (module docstring: the tick that needs a span finds
+        it made by the ticks before, or by the plan)."""
+        if len(self._ahead) >= ahead or self._len == 0.0:
             return
         d = self._draft
         if d is None:
-            span = self._span
+            span = self._ahead[-1] if self._ahead else self._span
             if span is not None:
                 if span.s_b >= self._len - 1e-9:
                     return  # the last span: the motion ends on it
@@ -399,7 +418,8 @@ class LinearMotion(_PlannedMotion):
             # the error grows as the width to the fourth: the next one twice as wide where
             # that would still hold with a margin
             self._width = min(2.0 * d.width, MAX_KNOT_SPACING) if worst < 1 / 32 else d.width
-            self._next, self._draft = span, None
+            self._ahead.append(span)
+            self._draft = None
         elif d.halvings < SPAN_HALVINGS:
             d.width *= 0.5
             d.halvings += 1
@@ -421,19 +441,24 @@ class LinearMotion(_PlannedMotion):
         s, sd, _ = self._seg.at(t)
         span = self._span
         if span is None or s > span.s_b:
-            span, self._next = self._next, None
+            ahead = self._ahead
+            while len(ahead) > 1 and ahead[0].s_b < s:
+                ahead.popleft()  # the spans are contiguous: one a tick passed over entirely
+            span = ahead.popleft() if ahead else None
             self._span = span
             if span is None:
                 return None  # not made yet: the draft goes on
             if not span.s_a <= s <= span.s_b:
-                # the path ran past the span made ahead: start again from this tick's setpoint
+                # the path ran past the spans made ahead: start again from this setpoint
                 self._span = self._draft = None
+                ahead.clear()
                 return None
         elif s < span.s_a:
             return None
         q, dq = span.at(s)
         if jumping_joint(self._q, q, self._qd_max, dt) is not None:
-            self._span = self._next = self._draft = None
+            self._span = self._draft = None
+            self._ahead.clear()
             self._exact_until = s + KNOT_SPACING
             return None  # the exact solve of this tick reports it
         qd = dq * (sd * scale) if sd != 0.0 else np.zeros(6)
