@@ -66,27 +66,34 @@ _EPS = 1e-12
 _CONDITION_LIMIT = 1e8
 
 
+# The helpers below work on six-vectors every tick of a streaming motion: in Python floats
+# where numpy's reductions (max, all, norm) would cost more than the arithmetic, with the same
+# results to the bit (max and abs are exact; a 1-D norm is numpy's sqrt of the dot product).
+
+
 def _vec(values: FloatVec, what: str) -> Vec:
-    v = np.asarray(values, dtype=np.float64).reshape(-1)
-    # in floats: a servoj or speedj command comes every tick, and numpy's all(isfinite) on
-    # six values costs more than the check
+    v = np.array(values, dtype=np.float64).reshape(-1)  # a copy
     if v.shape != (6,) or not all(map(math.isfinite, v.tolist())):
         raise ValueError(f"{what} needs 6 finite values")
-    return v.copy()
+    return v
+
+
+def _lead(v: Vec) -> float:
+    """The largest magnitude of ``v`` (its inf-norm)."""
+    lead: float = max(map(abs, v.tolist()))
+    return lead
 
 
 def _check_limits(model: RobotModel, q: Vec, what: str) -> None:
-    lo, hi = np.asarray(model.q_min), np.asarray(model.q_max)
-    bad = np.nonzero((q < lo - 1e-9) | (q > hi + 1e-9))[0]
-    if bad.size:
-        j = int(bad[0])
-        raise MotionError(f"{what}: joint {j} position limit reached ({float(q[j]):.3f} rad)")
+    for j, (x, lo, hi) in enumerate(zip(q.tolist(), model.q_min, model.q_max, strict=True)):
+        if x < lo - 1e-9 or x > hi + 1e-9:
+            raise MotionError(f"{what}: joint {j} position limit reached ({x:.3f} rad)")
 
 
 def _toward(current: Vec, target: Vec, max_step: float) -> Vec:
     """Move ``current`` towards ``target`` in a straight line, at most ``max_step`` (inf-norm)."""
     diff = target - current
-    lead = float(np.max(np.abs(diff)))
+    lead = _lead(diff)
     if lead <= max_step or lead < _EPS:
         return target.copy()
     return current + diff * (max_step / lead)
@@ -95,7 +102,7 @@ def _toward(current: Vec, target: Vec, max_step: float) -> Vec:
 def _toward_norm(current: Vec, target: Vec, max_step: float) -> Vec:
     """As :func:`_toward`, with the Euclidean norm (tool-space vectors)."""
     diff = target - current
-    n = float(np.linalg.norm(diff))
+    n = math.sqrt(float(diff @ diff))
     if n <= max_step or n < _EPS:
         return target.copy()
     return current + diff * (max_step / n)
@@ -103,7 +110,7 @@ def _toward_norm(current: Vec, target: Vec, max_step: float) -> Vec:
 
 def _clamp_speed(model: RobotModel, qd: Vec) -> Vec:
     """``qd`` scaled down, direction kept, until no joint is faster than ``model.qd_max``."""
-    over = float(np.max(np.abs(qd) / np.asarray(model.qd_max)))
+    over = max(abs(v) / m for v, m in zip(qd.tolist(), model.qd_max, strict=True))
     return qd / over if over > 1.0 else qd
 
 
@@ -120,9 +127,9 @@ def _joint_speeds(model: RobotModel, q: Vec, tcp: FloatVec, twist: Vec, what: st
     if not float(sv[0]) <= _CONDITION_LIMIT * float(sv[-1]):
         raise MotionError(f"{what}: the robot is at a singularity")
     qd = cast(Vec, np.linalg.solve(j, twist))
-    over = np.abs(qd) / np.asarray(model.qd_max)
-    if float(np.max(over)) > 1.0 + 1e-9:
-        k = int(np.argmax(over))
+    over = [abs(v) / m for v, m in zip(qd.tolist(), model.qd_max, strict=True)]
+    if max(over) > 1.0 + 1e-9:
+        k = over.index(max(over))
         raise MotionError(f"{what}: joint {k} would exceed its speed limit (near a singularity)")
     return qd
 
@@ -224,14 +231,14 @@ class SpeedJointMotion(_SpeedMotion):
     @property
     def reached(self) -> bool:
         """The velocity equals the commanded one."""
-        return bool(np.max(np.abs(self._qd - self._target)) < 1e-9)
+        return _lead(self._qd - self._target) < 1e-9
 
     def step(self, dt: float = TICK) -> Setpoint:
         dt_m = self._tick(dt)
         qd_new = _toward(self._qd, self._target, self._a * dt_m)
         q_new = self._q + 0.5 * (self._qd + qd_new) * dt_m
         out = self._advance(q_new, qd_new, dt_m, "speedj")
-        if self._stopping and not np.any(qd_new):
+        if self._stopping and not any(qd_new.tolist()):
             self._done = True
         return out
 
@@ -265,7 +272,7 @@ class SpeedLinearMotion(_SpeedMotion):
 
     @property
     def reached(self) -> bool:
-        return bool(np.max(np.abs(self._twist - self._target)) < 1e-9)
+        return _lead(self._twist - self._target) < 1e-9
 
     def stop(self, a: float) -> None:
         """stopl(a): decelerate the tool to rest at ``a`` m/s^2."""
@@ -277,13 +284,13 @@ class SpeedLinearMotion(_SpeedMotion):
         lin = _toward_norm(self._twist[:3], self._target[:3], self._a * dt_m)
         ang = _toward_norm(self._twist[3:], self._target[3:], self._a_rot * dt_m)
         self._twist = np.concatenate([lin, ang])
-        if np.any(self._twist):
+        if any(self._twist.tolist()):
             qd_new = _joint_speeds(self._model, self._q, self._tcp, self._twist, "speedl")
         else:
             qd_new = np.zeros(6)
         q_new = self._q + 0.5 * (self._qd + qd_new) * dt_m
         out = self._advance(q_new, qd_new, dt_m, "speedl")
-        if self._stopping and not np.any(self._twist):
+        if self._stopping and not any(self._twist.tolist()):
             self._done = True
         return out
 
@@ -336,8 +343,8 @@ class ServoJointMotion(_Streaming):
         out = self._advance(q_new, qd_new, dt_m, "servoj")
         if (
             self._t > self._fresh_until + GRACE_S
-            and float(np.max(np.abs(self._target - q_new))) < 1e-7
-            and float(np.max(np.abs(qd_new))) < 1e-6
+            and _lead(self._target - q_new) < 1e-7
+            and _lead(qd_new) < 1e-6
         ):
             self._done = True
         return out
