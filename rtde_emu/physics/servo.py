@@ -338,7 +338,7 @@ class ServoJointMotion(_Streaming):
         ref = self._target - ff * max(0.0, ahead)
         v_des = ff + (ref - self._q) / max(self._tau, dt_m)
         v_des = _clamp_speed(model, v_des)
-        qd_new = _toward(self._qd, v_des, float(np.min(model.qdd_max)) * dt_m)
+        qd_new = _toward(self._qd, v_des, min(model.qdd_max) * dt_m)
         q_new = self._q + 0.5 * (self._qd + qd_new) * dt_m
         out = self._advance(q_new, qd_new, dt_m, "servoj")
         if (

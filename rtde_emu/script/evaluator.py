@@ -40,6 +40,7 @@ time, so a lookup is a single dict access.
 
 from __future__ import annotations
 
+import collections
 import operator
 from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
@@ -68,6 +69,11 @@ from rtde_emu.script.values import (
 
 MAX_CALL_DEPTH = 100
 """Deepest nesting of user-function calls in one thread."""
+
+EAGER_BINDINGS = 200
+"""Call sites whose arguments an interpreter binds when it is built (``Evaluator._bind_ahead``),
+the main body's first: what a program's first ticks run. The others bind the first time they
+run. Two hundred add about 3 ms to the interpreter's build on this machine (15 us each)."""
 
 SLICE_INSTRUCTIONS = 500
 """Instructions one thread runs in one tick before it is suspended to the next (about 0.5 to
@@ -303,6 +309,27 @@ class Evaluator:
         for s in self.program.body:
             mark(s)
         self._yielding = out
+        self._bind_ahead()
+
+    def _bind_ahead(self) -> None:
+        """Bind the arguments of the program's call sites now, the main body's first, up to
+        ``EAGER_BINDINGS`` of them: the interpreter is built where the program is compiled,
+        off the tick, and the ticks that run those calls first then do not bind them. A call
+        whose arguments do not bind is left to fail where it runs, with its line and column,
+        as ever."""
+        todo: collections.deque[ast.Node] = collections.deque(self.program.body)
+        for func in self.program.functions.values():
+            todo.extend(func.body)
+        bound = 0
+        while todo and bound < EAGER_BINDINGS:
+            node = todo.popleft()
+            if isinstance(node, ast.Call):
+                bound += 1
+                try:
+                    self._binding(node)
+                except Exception:  # noqa: BLE001, S110 - reported when the call runs
+                    pass
+            todo.extend(ast.children(node))
 
     # --- helpers ---------------------------------------------------------------------------
 
