@@ -32,6 +32,20 @@ def exact(motion: planned.LinearMotion, arm: str, q_near: np.ndarray) -> np.ndar
     return q
 
 
+def count_ik_solves(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """Count the motions' own IK solves (``planned.ik_nearest``) from now on, in the list's
+    one item (``exact`` above solves through the kinematics module: not counted)."""
+    count = [0]
+    real = planned.ik_nearest
+
+    def counted(*args: object, **kwargs: object) -> object:
+        count[0] += 1
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(planned, "ik_nearest", counted)
+    return count
+
+
 @pytest.mark.parametrize("arm", ARMS)
 def test_every_tick_follows_the_exact_ik_in_the_ramp_and_at_cruise(arm: str) -> None:
     model = MODELS[arm]
@@ -61,21 +75,13 @@ def test_every_tick_follows_the_exact_ik_in_the_ramp_and_at_cruise(arm: str) -> 
 def test_the_exact_ik_runs_at_the_knots_only(arm: str, monkeypatch: pytest.MonkeyPatch) -> None:
     model = MODELS[arm]
     motion = plan_movel(model, HOME, goal_from(arm, (0.12, -0.05, 0.06), 0.15), 1.2, 0.25, 0, TCP)
-    solves = 0
-    real = planned.ik_nearest
-
-    def counted(*args: object, **kwargs: object) -> object:
-        nonlocal solves
-        solves += 1
-        return real(*args, **kwargs)  # type: ignore[arg-type]
-
-    monkeypatch.setattr(planned, "ik_nearest", counted)
+    solves = count_ik_solves(monkeypatch)
     ticks = 0
     while not motion.done:
         motion.step()
         ticks += 1
     assert ticks > 300
-    assert solves < ticks / 3, f"{solves} IK solves in {ticks} ticks"
+    assert solves[0] < ticks / 3, f"{solves[0]} IK solves in {ticks} ticks"
 
 
 @pytest.mark.parametrize("arm", ["ur3e", "ur10"])
@@ -87,26 +93,17 @@ def test_a_planned_move_runs_on_the_spans_its_plan_made_without_an_ik_of_its_own
     monkeypatch.setattr(planned, "PRIME_SPANS", 64)  # the whole path
     model = MODELS[arm]
     motion = plan_movel(model, HOME, goal_from(arm, (0.12, -0.05, 0.06), 0.15), 1.2, 0.25, 0, TCP)
-    solves = 0
-    real = planned.ik_nearest
-
-    def counted(*args: object, **kwargs: object) -> object:
-        nonlocal solves
-        solves += 1
-        return real(*args, **kwargs)  # type: ignore[arg-type]
-
+    solves = count_ik_solves(monkeypatch)
     q_exact = HOME.copy()
     ticks = 0
     while not motion.done:
-        monkeypatch.setattr(planned, "ik_nearest", counted)
         q, _qd, _ = motion.step()
-        monkeypatch.setattr(planned, "ik_nearest", real)
         ticks += 1
         if not motion.done:
             q_exact = exact(motion, arm, q_exact)
             assert np.max(np.abs(q - q_exact)) < 2 * planned.SPAN_Q_TOLERANCE
     assert ticks > 300
-    assert solves == 0, f"{solves} IK solves in {ticks} ticks"
+    assert solves[0] == 0, f"{solves[0]} IK solves in {ticks} ticks"
 
 
 def test_the_acceleration_ramp_of_a_movel_runs_on_the_spans_of_its_plan(
@@ -114,19 +111,11 @@ def test_the_acceleration_ramp_of_a_movel_runs_on_the_spans_of_its_plan(
 ) -> None:
     model = MODELS["ur3e"]
     motion = plan_movel(model, HOME, goal_from("ur3e", (0.1, 0.0, 0.05), 0.0), 1.2, 0.25, 0, TCP)
-    solves = 0
-    real = planned.ik_nearest
-
-    def counted(*args: object, **kwargs: object) -> object:
-        nonlocal solves
-        solves += 1
-        return real(*args, **kwargs)  # type: ignore[arg-type]
-
-    monkeypatch.setattr(planned, "ik_nearest", counted)
+    solves = count_ik_solves(monkeypatch)
     for _ in range(100):  # 0.2 s at 1.2 m/s^2: 24 mm, still accelerating
         motion.step()
     assert motion.segment.at(motion.elapsed)[2] > 0.0
-    assert solves == 0
+    assert solves[0] == 0
 
 
 def test_a_path_longer_than_the_planned_spans_goes_on_with_spans_made_by_the_ticks(
