@@ -260,7 +260,7 @@ class Controller:
             return self.refuse_script(exc.message, exc.line, exc.column)
         # Built here too: an interpreter analyses the whole program first (70 ms for a
         # 20,000-line one), which the tick must not wait for. It touches nothing until stepped.
-        interp = Interpreter(program, self.robot_api)
+        interp = Interpreter(program, self.robot_api, bind_ahead=True)
         return self.submit(lambda: self._start_program(program, interp))
 
     def refuse_script(self, message: str, line: int = 1, column: int = 1) -> Future[str | None]:

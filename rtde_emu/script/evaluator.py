@@ -71,8 +71,9 @@ MAX_CALL_DEPTH = 100
 """Deepest nesting of user-function calls in one thread."""
 
 EAGER_BINDINGS = 200
-"""Call sites whose arguments an interpreter binds when it is built (``Evaluator._bind_ahead``),
-the main body's first: what a program's first ticks run. The others bind the first time they
+"""Call sites whose arguments an interpreter built off the tick (``bind_ahead``: the one
+``Controller.load_script`` builds) binds when it is built (``Evaluator._bind_ahead``), the main
+body's first: what a program's first ticks run. The others bind the first time they
 run. Two hundred add about 3 ms to the interpreter's build on this machine (15 us each)."""
 
 SLICE_INSTRUCTIONS = 500
@@ -176,7 +177,12 @@ class Evaluator:
     """Executes one compiled program against a :class:`RobotApi`."""
 
     def __init__(
-        self, program: ast.Program, api: RobotApi, host: ThreadHost, instruction_budget: int
+        self,
+        program: ast.Program,
+        api: RobotApi,
+        host: ThreadHost,
+        instruction_budget: int,
+        bind_ahead: bool = False,
     ) -> None:
         self.program = program
         self.api = api
@@ -186,6 +192,8 @@ class Evaluator:
         self._bindings: dict[int, _Binding] = {}
         self._yielding: set[int] = set()
         self._analyse()
+        if bind_ahead:  # where the interpreter is built off the tick (Controller.load_script)
+            self._bind_ahead()
         self._sync_expr: dict[type, Callable[[Any, Frame], Any]] = {
             ast.Literal: self._e_literal,
             ast.Name: self._e_name,
@@ -309,7 +317,6 @@ class Evaluator:
         for s in self.program.body:
             mark(s)
         self._yielding = out
-        self._bind_ahead()
 
     def _bind_ahead(self) -> None:
         """Bind the arguments of the program's call sites now, the main body's first, up to

@@ -50,12 +50,17 @@ class Interpreter:
     """
 
     def __init__(
-        self, program: ast.Program, api: RobotApi, *, instruction_budget: int = 100_000
+        self,
+        program: ast.Program,
+        api: RobotApi,
+        *,
+        instruction_budget: int = 100_000,
+        bind_ahead: bool = False,
     ) -> None:
         if instruction_budget < 1:
             raise ValueError("instruction_budget must be positive")
         self.program = program
-        self._evaluator = Evaluator(program, api, self, instruction_budget)
+        self._evaluator = Evaluator(program, api, self, instruction_budget, bind_ahead)
         self._main = ThreadState(program.name, None)
         self._main.gen = self._evaluator.run_main(self._main)
         self._threads: list[ThreadState] = [self._main]
