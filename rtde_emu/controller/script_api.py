@@ -56,7 +56,7 @@ from rtde_emu.controller.handles import (
 )
 from rtde_emu.controller.modes import SCRIPT_PROTECTIVE_STOP_CODE
 from rtde_emu.controller.parts import RobotCore
-from rtde_emu.controller.planning import PendingAppend, PlannedMotion, PlanRefusal, submit_plan
+from rtde_emu.controller.planning import PendingAppend, PlanRefusal, submit_plan
 from rtde_emu.controller.script_devices import Devices
 from rtde_emu.controller.tracking import Tracking
 from rtde_emu.controller.watchdogs import RtdeWatchdogs
@@ -175,13 +175,11 @@ class ScriptApi:
             # that takes over a moving arm is planned here, from the speed it has now (the
             # arm must not hold still in between)
             model, q0 = c.model, c.arm.target_q.copy()
-            planned = submit_plan(
-                c.planner,
-                lambda: plan_movej(q0, goal, a, v, t, model=model),
-                PlanRefusal.RUNTIME_ERROR,
+            held = self._plan_off_tick(
+                lambda: plan_movej(q0, goal, a, v, t, model=model), PlanRefusal.RUNTIME_ERROR
             )
-            if planned is not None:
-                return self._start_planned(planned)
+            if held is not None:
+                return held
         try:
             motion = plan_movej(
                 c.arm.target_q, goal, a, v, t, qd_start=c.arm.target_qd, model=c.model
@@ -205,13 +203,11 @@ class ScriptApi:
         pose = target if is_pose else list(kin.fk_tcp(c.model, target, c.arm.tcp))
         _check_vector(np.asarray(pose), "movel")
         model, q0, tcp = c.model, c.arm.target_q.copy(), c.arm.tcp
-        planned = submit_plan(
-            c.planner,
-            lambda: plan_movel(model, q0, pose, a, v, t, tcp=tcp),
-            PlanRefusal.PROTECTIVE_STOP,
+        held = self._plan_off_tick(
+            lambda: plan_movel(model, q0, pose, a, v, t, tcp=tcp), PlanRefusal.PROTECTIVE_STOP
         )
-        if planned is not None:
-            return self._start_planned(planned)
+        if held is not None:
+            return held
         try:
             motion = plan_movel(c.model, c.arm.target_q, pose, a, v, t, tcp=c.arm.tcp)
         except MotionError as exc:
@@ -229,13 +225,11 @@ class ScriptApi:
         pose = target if is_pose else list(kin.fk_tcp(c.model, target, c.arm.tcp))
         _check_vector(np.asarray(pose), "movep")
         model, q0, tcp = c.model, c.arm.target_q.copy(), c.arm.tcp
-        planned = submit_plan(
-            c.planner,
-            lambda: plan_movep(model, q0, pose, a, v, tcp=tcp),
-            PlanRefusal.PROTECTIVE_STOP,
+        held = self._plan_off_tick(
+            lambda: plan_movep(model, q0, pose, a, v, tcp=tcp), PlanRefusal.PROTECTIVE_STOP
         )
-        if planned is not None:
-            return self._start_planned(planned)
+        if held is not None:
+            return held
         try:
             motion = plan_movep(c.model, c.arm.target_q, pose, a, v, tcp=c.arm.tcp)
         except MotionError as exc:
@@ -244,9 +238,16 @@ class ScriptApi:
             raise RobotApiError(str(exc)) from exc
         return self._start(motion)
 
-    def _start_planned(self, planned: PlannedMotion) -> MotionHandle:
+    def _plan_off_tick(
+        self, plan: Callable[[], object], refusal: PlanRefusal
+    ) -> MotionHandle | None:
+        """The move ``plan`` makes, planned on the planner's thread while the arm holds
+        (controller/planning.py); None without a planner: the caller plans it in the call."""
+        planned = submit_plan(self._c.planner, plan, refusal)
+        if planned is None:
+            return None
         arm = self._c.arm
-        arm.motion = planned  # the arm holds until the plan is ready (controller/planning.py)
+        arm.motion = planned  # the arm holds until the plan is ready
         return PlannedHandle(arm, planned)
 
     def _refuse_linear(self, reason: str) -> MotionHandle:
@@ -270,13 +271,12 @@ class ScriptApi:
         _check_vector(np.asarray(pose_via), "movec")
         _check_vector(np.asarray(pose_to), "movec")
         model, q0, tcp = c.model, c.arm.target_q.copy(), c.arm.tcp
-        planned = submit_plan(
-            c.planner,
+        held = self._plan_off_tick(
             lambda: plan_movec(model, q0, pose_via, pose_to, a, v, r, mode=int(mode), tcp=tcp),
             PlanRefusal.RUNTIME_ERROR,
         )
-        if planned is not None:
-            return self._start_planned(planned)
+        if held is not None:
+            return held
         try:
             motion = plan_movec(
                 c.model, c.arm.target_q, pose_via, pose_to, a, v, r, mode=int(mode), tcp=c.arm.tcp
