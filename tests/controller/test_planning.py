@@ -107,25 +107,6 @@ def test_the_arm_holds_while_the_plan_is_made_then_moves_as_if_planned_in_the_ca
     assert "there" in [m.text for m in c.drain_messages(0)]
 
 
-def test_a_movej_the_arm_cannot_make_is_the_same_runtime_error_once_planned() -> None:
-    beyond = MOVEJ.replace("q[2] = q[2] - 0.2", "q[2] = 7.0")  # past the elbow's limit
-    direct = _controller()
-    direct.load_script(beyond)
-    direct.run_for(0.1)
-    expected = errors(direct)
-    assert expected and expected[0][1:] == (5, 3)
-
-    planner = HeldPlanner()
-    c = _controller(planner)
-    c.load_script(beyond)
-    c.run_for(0.1)
-    assert not errors(c) and planner.jobs
-    planner.run()
-    c.run_for(0.1)
-    assert errors(c) == expected
-    assert c.snapshot().runtime_state is RuntimeState.STOPPED
-
-
 def test_a_movej_that_takes_over_a_moving_arm_is_planned_in_the_call() -> None:
     planner = HeldPlanner()
     c = _controller(planner)
@@ -159,24 +140,33 @@ def test_a_movel_the_arm_cannot_make_is_a_protective_stop_once_planned() -> None
     assert c.snapshot().runtime_state is RuntimeState.STOPPED
 
 
-def test_a_movec_the_arm_cannot_make_is_a_runtime_error_at_the_movec() -> None:
-    unreachable = MOVEC.replace("p[0.06, 0, 0, 0, 0, 0]", "p[0, 0, 3.0, 0, 0, 0]")
-
+@pytest.mark.parametrize(
+    ("program", "where"),
+    [
+        (MOVEC.replace("p[0.06, 0, 0, 0, 0, 0]", "p[0, 0, 3.0, 0, 0, 0]"), (3, 3)),  # unreachable
+        (MOVEJ.replace("q[2] = q[2] - 0.2", "q[2] = 7.0"), (5, 3)),  # past the elbow's limit
+    ],
+    ids=["movec", "movej"],
+)
+def test_a_move_the_arm_cannot_make_is_the_same_runtime_error_once_planned(
+    program: str, where: tuple[int, int]
+) -> None:
     direct = _controller()
-    direct.load_script(unreachable)
+    direct.load_script(program)
     direct.run_for(0.1)
     expected = errors(direct)
-    assert expected and expected[0][1:] == (3, 3)
+    assert expected and expected[0][1:] == where
 
     planner = HeldPlanner()
     c = _controller(planner)
-    c.load_script(unreachable)
+    c.load_script(program)
     c.run_for(0.1)
-    assert not errors(c)
+    assert not errors(c) and planner.jobs
     planner.run()
     c.run_for(0.1)
     assert errors(c) == expected
     assert not c.snapshot().is_protective_stopped
+    assert c.snapshot().runtime_state is RuntimeState.STOPPED
 
 
 @pytest.mark.parametrize("how", ["stop_program", "protective_stop"])
