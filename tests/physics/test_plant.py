@@ -45,7 +45,11 @@ def _hold(plant: Plant, q: JointValues, ticks: int) -> None:
 
 
 def _ik_flange(target: np.ndarray, q0: JointValues) -> np.ndarray:
-    """Joint angles putting tool0 at ``target`` (Newton steps on UR's DH kinematics)."""
+    """Joint angles putting tool0 at ``target`` (Newton steps on UR's DH kinematics), each
+    joint within half a turn of ``q0``: a joint-space line from ``q0`` then turns no joint
+    the long way round (wrapped to (-pi, pi] instead, the shoulder of the grasp came out at
+    2.81 rad and the one 100 mm above at -3.09 rad on one machine: the line between them swept
+    the hand through the table)."""
     q = np.array(q0, dtype=float)
     for _ in range(100):
         t = fk_flange(UR3E, q)
@@ -59,7 +63,8 @@ def _ik_flange(target: np.ndarray, q0: JointValues) -> np.ndarray:
             t2 = fk_flange(UR3E, q + dq)
             jac[:, j] = np.r_[t2[:3, 3] - t[:3, 3], matrix_to_rotvec(t2[:3, :3] @ t[:3, :3].T)]
         q = q + np.linalg.solve(jac / 1e-7, err)
-    return (q + math.pi) % (2 * math.pi) - math.pi
+    base = np.asarray(q0, dtype=float)
+    return base + (q - base + math.pi) % (2 * math.pi) - math.pi
 
 
 def _tool_down_at(x: float, y: float, tcp_z: float) -> np.ndarray:
