@@ -85,6 +85,13 @@ torque command keeps the plant awake.
 ``<numeric name="rtde_emu:payload" data="kg cx cy cz"/>`` (:attr:`scene_tcp`,
 :attr:`scene_payload`); the payload is what the controller is told, the simulated bodies keep
 their own masses.
+
+*Where the parts live.* This module holds :class:`MujocoPlant` (loading, commands, the tick and
+its control, the joint, gripper and collision readings) and :func:`step_arms`; the readings of
+the tool (site poses, the flange sensor's wrench, the tool's gravity and frames) are its base
+class :class:`~rtde_emu.physics.mujoco_sensing.ToolSensing` (physics/mujoco_sensing.py), and
+the look-ups in the compiled scene at load (names to indices, scene numerics, geom classes)
+are in physics/mujoco_lookup.py.
 """
 
 from __future__ import annotations
@@ -96,8 +103,22 @@ from typing import cast
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
 
+from rtde_emu.physics.mujoco_lookup import (
+    _FINGER,
+    _OBJECT,
+    _ROBOT,
+    _actuator_of,
+    _classify_geoms,
+    _custom_numeric,
+    _has_site,
+    _index,
+    _joint,
+    _site,
+    _substeps,
+    _tool_geoms,
+)
+from rtde_emu.physics.mujoco_sensing import ToolSensing, Vector
 from rtde_emu.physics.plant import (
     ARM_JOINT_NAMES,
     FINGER_JOINT_NAMES,
@@ -143,14 +164,10 @@ come to rest and ``actual_q`` would jitter at 1e-17 instead of standing still.""
 """Ticks at rest in a row (50 ms) before the plant stops stepping (see the module docstring)."""
 _WARNING_NAMES = tuple(mujoco.mjtWarning(i).name for i in range(int(mujoco.mjtWarning.mjNWARNING)))
 
-Vector = NDArray[np.float64]
-Floats3 = list[float]
-# the flange sensor's inputs in floats (MujocoPlant.tool_gravity_floats)
-ToolGravity = tuple[float, Floats3, Floats3, Floats3, tuple[Floats3, Floats3, Floats3], Floats3]
 Vec6 = tuple[float, float, float, float, float, float]
 
 
-class MujocoPlant:
+class MujocoPlant(ToolSensing):
     """A UR arm + Hand-E scene stepped by MuJoCo, one 2 ms controller tick at a time.
 
     Args:
@@ -666,22 +683,6 @@ class MujocoPlant:
             blocked=blocked,
         )
 
-    def flange_pose(self) -> Vector:
-        return self.site_pose("tool0")
-
-    def site_pose(self, name: str) -> Vector:
-        """4x4 transform of the named site (``tool0``, ``tcp`` ...) in the base frame.
-
-        Of the joints as they are now: a step computes site poses before it integrates.
-        """
-        d = self._d
-        mujoco.mj_kinematics(self._m, d)
-        sid = self._site_tool0 if name == "tool0" else _site(self._m, name)
-        t = np.eye(4)
-        t[:3, :3] = d.site_xmat[sid].reshape(3, 3)
-        t[:3, 3] = d.site_xpos[sid]
-        return self._base_inverse() @ t
-
     def arm_collisions(self) -> list[tuple[str, str]]:
         hit = self._cache.get("collisions")
         if hit is not None and hit[0] == self._generation:
@@ -726,166 +727,6 @@ class MujocoPlant:
             out[name] = (*(float(v) for v in rel[:3, 3]), *(float(v) for v in quat))
         return out
 
-    def tcp_wrench(self) -> Vector:
-        """Contact wrench the world exerts on the Hand-E (see :meth:`Plant.tcp_wrench`).
-
-        Sums ``mj_contactForce`` over the contacts between a Hand-E geom and anything else;
-        a contact normal points from geom 1 to geom 2, so the force on geom 2 is ``+f``.
-        """
-        hit = self._cache.get("wrench")
-        if hit is not None and hit[0] == self._generation:
-            return np.array(hit[1])
-        wrench = self._tcp_wrench()
-        self._cache["wrench"] = (self._generation, wrench.copy())
-        return wrench
-
-    def _tcp_wrench(self) -> Vector:
-        m, d = self._m, self._d
-        out = np.zeros(6)
-        pushed = self._push is not None
-        if pushed:
-            out += cast(Vector, self._push)
-        ncon = d.ncon
-        tool = self._tool_geom
-        contact = d.contact
-        pairs = contact.geom[:ncon].tolist() if ncon else []
-        rows = [i for i, (g1, g2) in enumerate(pairs) if tool[g1] != tool[g2]]
-        if not rows:
-            # no contact between the tool and anything else: the push only (zero in any frame)
-            return self.to_base(out) if pushed else out
-        # the tool's contacts: one mj_contactForce each, the rest in floats (a numpy call on
-        # these few-row arrays costs more than the arithmetic; this runs every tick of a press)
-        tcx, tcy, tcz = d.site_xpos[self._site_tcp].tolist()
-        frames = contact.frame[:ncon].tolist()  # per contact: normal, tangent 1, tangent 2
-        points = contact.pos[:ncon].tolist()
-        f = self._force6
-        fx_s = fy_s = fz_s = mx_s = my_s = mz_s = 0.0
-        for i in rows:
-            mujoco.mj_contactForce(m, d, i, f)
-            f0, f1, f2, f3, f4, f5 = f.tolist()
-            sign = 1.0 if tool[pairs[i][1]] else -1.0  # the force on geom 2 is +f
-            n0, n1, n2, u0, u1, u2, w0, w1, w2 = frames[i]
-            fx = sign * (f0 * n0 + f1 * u0 + f2 * w0)
-            fy = sign * (f0 * n1 + f1 * u1 + f2 * w1)
-            fz = sign * (f0 * n2 + f1 * u2 + f2 * w2)
-            px, py, pz = points[i]
-            rx, ry, rz = px - tcx, py - tcy, pz - tcz  # lever arm from the TCP
-            fx_s += fx
-            fy_s += fy
-            fz_s += fz
-            mx_s += sign * (f3 * n0 + f4 * u0 + f5 * w0) + ry * fz - rz * fy
-            my_s += sign * (f3 * n1 + f4 * u1 + f5 * w1) + rz * fx - rx * fz
-            mz_s += sign * (f3 * n2 + f4 * u2 + f5 * w2) + rx * fy - ry * fx
-        out += (fx_s, fy_s, fz_s, mx_s, my_s, mz_s)
-        return self.to_base(out)
-
-    def to_base(self, w: Vector) -> Vector:
-        """A wrench ``(F, T)`` in the world frame (as :attr:`push` holds it) in the base frame."""
-        if self._base_is_world:
-            return w.copy()
-        r = self._d.site_xmat[self._site_base].reshape(3, 3)  # world -> base: r.T
-        return np.concatenate((r.T @ w[:3], r.T @ w[3:]))
-
-    def tool_gravity(self) -> tuple[float, Vector, Vector, Vector, Vector]:
-        """The simulated tool (bodies beyond the flange) for the flange sensor's payload model:
-        ``(mass kg, centre of mass, gravity vector, site tcp, 4x4 pose of tool0)``, base frame,
-        as of the last step (no kinematics recomputed)."""
-        hit = self._cache.get("tool")
-        if hit is not None and hit[0] == self._generation:
-            return hit[1]  # type: ignore[return-value]
-        d, s = self._d, self._site_base
-        if self._base_is_world:
-            mass = self._tool_mass
-            if mass > 0.0:
-                com = self._tool_weights @ d.subtree_com[self._tool_roots]
-            else:
-                com = np.zeros(3)
-            fl = np.eye(4)
-            fl[:3, :3] = d.site_xmat[self._site_tool0].reshape(3, 3)
-            fl[:3, 3] = d.site_xpos[self._site_tool0]
-            value = (mass, com, self._m.opt.gravity.copy(), d.site_xpos[self._site_tcp].copy(), fl)
-            self._cache["tool"] = (self._generation, value)
-            return value
-        rt, o = d.site_xmat[s].reshape(3, 3).T, d.site_xpos[s]
-        mass = self._tool_mass
-        com = (
-            rt @ (self._tool_weights @ d.subtree_com[self._tool_roots] - o)
-            if mass > 0.0
-            else np.zeros(3)
-        )
-        fl = np.eye(4)
-        fl[:3, :3] = rt @ d.site_xmat[self._site_tool0].reshape(3, 3)
-        fl[:3, 3] = rt @ (d.site_xpos[self._site_tool0] - o)
-        value = (mass, com, rt @ self._m.opt.gravity, rt @ (d.site_xpos[self._site_tcp] - o), fl)
-        self._cache["tool"] = (self._generation, value)
-        return value
-
-    def tool_gravity_floats(self) -> ToolGravity:
-        """:meth:`tool_gravity` in Python floats, for the flange sensor's model, which runs
-        every tick: ``(mass, com, gravity, site tcp, rotation rows of tool0, origin of
-        tool0)``. With the base at the world's origin (the usual mounting) it is read straight
-        from MuJoCo's arrays, about 3 us against the arrays' 26 us on this machine."""
-        hit = self._cache.get("tool_f")
-        if hit is not None and hit[0] == self._generation:
-            return hit[1]  # type: ignore[return-value]
-        if self._base_is_world:
-            d = self._d
-            mass = self._tool_mass
-            if mass <= 0.0:
-                com = [0.0, 0.0, 0.0]
-            elif len(self._tool_roots) == 1:
-                com = d.subtree_com[self._tool_roots[0]].tolist()
-            else:
-                com = (self._tool_weights @ d.subtree_com[self._tool_roots]).tolist()
-            r = d.site_xmat[self._site_tool0].tolist()
-            rows = (r[0:3], r[3:6], r[6:9])
-            value = (
-                mass, com, self._m.opt.gravity.tolist(), d.site_xpos[self._site_tcp].tolist(),
-                rows, d.site_xpos[self._site_tool0].tolist(),
-            )  # fmt: skip
-        else:
-            mass, com_a, g_a, site_a, fl = self.tool_gravity()
-            value = (
-                mass, com_a.tolist(), g_a.tolist(), site_a.tolist(),
-                tuple(fl[:3, :3].tolist()), fl[:3, 3].tolist(),
-            )  # fmt: skip
-        self._cache["tool_f"] = (self._generation, value)
-        return value
-
-    def tool_body_names(self) -> frozenset[str]:
-        """Names of the bodies beyond the flange (the tool): what the flange sensor weighs."""
-        names = self._geom_body_name
-        return frozenset(names[g] for g in range(self._m.ngeom) if self._tool_geom[g])
-
-    def flange_frame(self) -> tuple[Vector, Vector]:
-        """``(4x4 pose of tool0 in the base frame, 6x6 Jacobian of the tool0 origin)`` at the
-        joints of the last step, from MuJoCo's own kinematics (no FK in Python)."""
-        hit = self._cache.get("frame")
-        if hit is not None and hit[0] == self._generation:
-            return hit[1]  # type: ignore[return-value]
-        m, d = self._m, self._d
-        sid = self._site_tool0
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
-        jp, jr = self._jp, self._jr
-        mujoco.mj_jacSite(m, d, jp, jr, sid)
-        b = self._site_base
-        t = np.eye(4)
-        if self._base_is_world:
-            t[:3, :3] = d.site_xmat[sid].reshape(3, 3)
-            t[:3, 3] = d.site_xpos[sid]
-            jac = np.empty((6, 6))
-            jac[:3] = jp[:, self._av]
-            jac[3:] = jr[:, self._av]
-        else:
-            rt = d.site_xmat[b].reshape(3, 3).T  # world -> base
-            t[:3, :3] = rt @ d.site_xmat[sid].reshape(3, 3)
-            t[:3, 3] = rt @ (d.site_xpos[sid] - d.site_xpos[b])
-            jac = np.vstack((rt @ jp[:, self._av], rt @ jr[:, self._av]))
-        value = (t, jac)
-        self._cache["frame"] = (self._generation, value)
-        return value
-
     def _apply_push(self) -> None:
         d, b = self._d, self._push_body
         push = self._push
@@ -908,14 +749,6 @@ class MujocoPlant:
         return np.array(self._d.qpos)
 
     # ------------------------------------------------------------------ internals
-    def _base_inverse(self) -> Vector:
-        d, s = self._d, self._site_base
-        r = d.site_xmat[s].reshape(3, 3)
-        inv = np.eye(4)
-        inv[:3, :3] = r.T
-        inv[:3, 3] = -r.T @ d.site_xpos[s]
-        return inv
-
     def _check_warnings(self) -> None:
         counts = self._warnings  # any() of its list: 0.4 us, against 4.5 us for numpy's
         if any(counts.tolist()):
@@ -952,119 +785,6 @@ def step_arms(arms: Sequence[MujocoPlant]) -> None:
     first._check_warnings()
     for a in arms:
         a._end_tick()
-
-
-# geom classes for collision reporting; robot classes compare >= _ROBOT
-_ENVIRONMENT, _OBJECT, _ROBOT, _FINGER = 0, 1, 2, 3
-
-
-def _substeps(tick_s: float, timestep: float) -> int:
-    if not (timestep > 0.0 and math.isfinite(timestep)):
-        raise PhysicsError(f"bad physics timestep {timestep!r}")
-    ratio = tick_s / timestep
-    n = round(ratio)
-    if n < 1 or abs(ratio - n) > 1e-9 * ratio:
-        raise PhysicsError(
-            f"physics timestep {timestep} s does not divide the {tick_s} s controller tick "
-            f"into a whole number of steps ({ratio:.6g})"
-        )
-    return int(n)
-
-
-def _joint(model: mujoco.MjModel, name: str, what: str) -> int:
-    jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-    if jid < 0:
-        raise PhysicsError(f"the scene has no joint {name!r}")
-    return int(model.jnt_qposadr[jid] if what == "qpos" else model.jnt_dofadr[jid])
-
-
-def _actuator_of(model: mujoco.MjModel, joint_name: str) -> int:
-    jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint_name)
-    for a in range(model.nu):
-        if (
-            model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT
-            and model.actuator_trnid[a, 0] == jid
-        ):
-            return a
-    raise PhysicsError(f"the scene has no actuator on joint {joint_name!r}")
-
-
-def _site(model: mujoco.MjModel, name: str) -> int:
-    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name)
-    if sid < 0:
-        raise PhysicsError(f"the scene has no site {name!r}")
-    return int(sid)
-
-
-def _custom_numeric(model: mujoco.MjModel, name: str, size: int) -> tuple[float, ...] | None:
-    """A scene's ``<custom><numeric name=... data=.../>`` of ``size`` values, or None."""
-    nid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
-    if nid < 0:
-        return None
-    adr, n = int(model.numeric_adr[nid]), int(model.numeric_size[nid])
-    if n != size:
-        raise PhysicsError(f"scene numeric {name!r} needs {size} values, has {n}")
-    values = tuple(float(v) for v in model.numeric_data[adr : adr + n])
-    if not all(math.isfinite(v) for v in values):
-        raise PhysicsError(f"scene numeric {name!r} is not finite")
-    return values
-
-
-def _has_site(model: mujoco.MjModel, name: str) -> bool:
-    return bool(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name) >= 0)
-
-
-def _tool_geoms(model: mujoco.MjModel, tool0_site: int) -> list[bool]:
-    """Per geom: does it belong to the tool (the bodies beyond the flange's body)?"""
-    flange_body = int(model.site_bodyid[tool0_site])
-    out: list[bool] = []
-    for g in range(model.ngeom):
-        b = int(model.geom_bodyid[g])
-        on_tool = False
-        while b > 0 and not on_tool:
-            parent = int(model.body_parentid[b])
-            on_tool = parent == flange_body
-            b = parent
-        out.append(on_tool)
-    return out
-
-
-def _classify_geoms(
-    model: mujoco.MjModel, tool0_site: int, finger_joints: Sequence[str] = FINGER_JOINT_NAMES
-) -> tuple[list[int], list[str]]:
-    """Per geom: environment / free object / robot / finger, and its body's name.
-
-    Another arm of a cell is environment for this one: touching it is a collision."""
-    robot_root = int(model.body_rootid[model.site_bodyid[tool0_site]])
-    finger_bodies = {
-        int(model.jnt_bodyid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)])
-        for n in finger_joints
-    }
-    free_roots = {
-        int(model.jnt_bodyid[j])
-        for j in range(model.njnt)
-        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE
-    }
-    classes: list[int] = []
-    names: list[str] = []
-    for g in range(model.ngeom):
-        b = int(model.geom_bodyid[g])
-        root = int(model.body_rootid[b])
-        if root == robot_root:
-            classes.append(_FINGER if b in finger_bodies else _ROBOT)
-        elif root in free_roots:
-            classes.append(_OBJECT)
-        else:
-            classes.append(_ENVIRONMENT)
-        names.append(model.body(b).name or "world")
-    return classes, names
-
-
-def _index(indices: list[int]) -> slice | NDArray[np.intp]:
-    """A slice when the indices are consecutive (cheap views), else an index array."""
-    if indices == list(range(indices[0], indices[0] + len(indices))):
-        return slice(indices[0], indices[0] + len(indices))
-    return np.array(indices, dtype=np.intp)
 
 
 def _clip(x: float, lo: float, hi: float) -> float:
