@@ -1,5 +1,13 @@
 """Sans-IO codec for the RTDE interface (TCP 30004), server side.
 
+The codec's modules: :mod:`.rtde_packets` (package types, framing, limits, the client-packet
+events), :mod:`.rtde_recipes` (output and input recipes, their compiled codecs, value coercion),
+:mod:`.rtde_client` (the client-side helpers tests and fake clients use) and
+:mod:`.rtde_fields` (the variable catalogue). This module holds :class:`RtdeConnection`, its
+``next_event`` sentinels and the session machine; its ``__all__`` re-exports what callers use
+from the packets, recipes and client modules, so they keep one namespace
+(``rtde.RtdeConnection``, ``rtde.InputData``, ``rtde.encode_client_event`` ...).
+
 Theory of operation
 -------------------
 One :class:`RtdeConnection` per accepted socket. The server feeds every chunk it reads
@@ -49,26 +57,54 @@ is always accepted. Any trigger in CLOSED is a caller bug (:class:`SessionStateE
 from __future__ import annotations
 
 import enum
-import functools
 import math
 import struct
-from collections.abc import Callable, Collection, Iterable, Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Collection, Mapping, Sequence
 from types import MappingProxyType
 from typing import Final
 
 from rtde_emu.protocol._buffer import ReceiveBuffer
 from rtde_emu.protocol.errors import ProtocolError
-from rtde_emu.protocol.rtde_fields import (
-    IN_USE,
-    INPUT_FIELDS,
-    NOT_FOUND,
-    OUTPUT_FIELDS,
-    RTDE_TYPES,
-    Getter,
-    RtdeField,
+from rtde_emu.protocol.rtde_client import encode_client_event, iter_packets, unpack_data_package
+from rtde_emu.protocol.rtde_fields import IN_USE, INPUT_FIELDS, NOT_FOUND, OUTPUT_FIELDS, RtdeField
+from rtde_emu.protocol.rtde_packets import (
+    CONTROLLER_HZ,
+    DEFAULT_MAX_BUFFER,
+    F64,
+    HEADER,
+    HEADER_SIZE,
+    MAX_INPUT_RECIPES,
+    MAX_PACKET_SIZE,
+    MAX_PERIOD_TICKS,
+    MESSAGE_SOURCE,
+    OUTPUT_RECIPE_ID,
+    SUPPORTED_PROTOCOL_VERSIONS,
+    U8,
+    U16,
+    UR_VERSION,
+    Event,
+    GetUrControlVersion,
+    InputData,
+    MessageLevel,
+    PacketType,
+    Pause,
+    RequestProtocolVersion,
+    SetupInputs,
+    SetupOutputs,
+    Start,
+    TextMessage,
+    clip_text,
+    frame,
+    parse_names,
 )
-from rtde_emu.state import TICK_S, RobotState
+from rtde_emu.protocol.rtde_recipes import (
+    CompiledInputs,
+    CompiledOutputs,
+    InputRecipe,
+    OutputRecipe,
+    compiled_outputs_for,
+)
+from rtde_emu.state import RobotState
 from rtde_emu.versions import controller_hz
 
 __all__ = [
@@ -99,29 +135,7 @@ __all__ = [
 ]
 
 
-# ----------------------------------------------------------------------- vocabulary
-
-
-class PacketType(enum.IntEnum):
-    """RTDE package types (RTDE guide, "Package types"); a reply reuses its request's type."""
-
-    REQUEST_PROTOCOL_VERSION = 86  # 'V'
-    GET_URCONTROL_VERSION = 118  # 'v'
-    TEXT_MESSAGE = 77  # 'M'
-    DATA_PACKAGE = 85  # 'U'
-    CONTROL_PACKAGE_SETUP_OUTPUTS = 79  # 'O'
-    CONTROL_PACKAGE_SETUP_INPUTS = 73  # 'I'
-    CONTROL_PACKAGE_START = 83  # 'S'
-    CONTROL_PACKAGE_PAUSE = 80  # 'P'
-
-
-class MessageLevel(enum.IntEnum):
-    """Warning level of a TEXT_MESSAGE."""
-
-    EXCEPTION = 0
-    ERROR = 1
-    WARNING = 2
-    INFO = 3
+# ------------------------------------------------------------- next_event results
 
 
 class _Sentinel(enum.Enum):
@@ -133,264 +147,6 @@ NEED_DATA: Final = _Sentinel.NEED_DATA
 """``next_event`` result: no complete packet buffered yet."""
 CLOSED: Final = _Sentinel.CLOSED
 """``next_event`` result: the peer closed and every buffered packet has been returned."""
-
-HEADER: Final = struct.Struct(">HB")
-HEADER_SIZE: Final = 3
-MAX_PACKET_SIZE: Final = 0xFFFF
-MAX_NAME_LIST_BYTES: Final = MAX_PACKET_SIZE - HEADER_SIZE - 8
-"""Longest field-name list a setup request can carry: whatever fits in one packet after the
-header and the v2 frequency. UR documents no shorter limit, and URSim accepts a recipe of every
-output field (393 names, 8,868 bytes, as UR's RTDE client's record_configuration.xml and the C++
-client library's exhaustive recipe send)."""
-MAX_INPUT_RECIPES: Final = 255
-OUTPUT_RECIPE_ID: Final = 1
-"""Id of an accepted output recipe; no client checks its value."""
-SUPPORTED_PROTOCOL_VERSIONS: Final = frozenset({1, 2})
-CONTROLLER_HZ: Final = round(1.0 / TICK_S)
-"""Controller cycle rate, the highest output frequency (500 Hz on e-series)."""
-MESSAGE_SOURCE: Final = "RTDE"
-"""Source string of the text messages this codec emits."""
-DEFAULT_MAX_BUFFER: Final = 16 * (MAX_PACKET_SIZE + 1)
-MAX_PERIOD_TICKS: Final = 2**63 - 1
-"""Output period for absurdly low (but positive) frequencies: effectively never."""
-
-_U8 = struct.Struct(">B")
-_U16 = struct.Struct(">H")
-_F64 = struct.Struct(">d")
-_VERSION = struct.Struct(">IIII")
-
-
-def _packet(ptype: int, payload: bytes) -> bytes:
-    return HEADER.pack(HEADER_SIZE + len(payload), ptype) + payload
-
-
-# -------------------------------------------------------------------------- events
-
-
-@dataclass(frozen=True, slots=True)
-class RequestProtocolVersion:
-    """``V`` request.
-
-    Layout::
-
-        00 05 56 | u16 version
-    """
-
-    version: int
-
-    def __post_init__(self) -> None:
-        if not 0 <= self.version <= 0xFFFF:
-            raise ValueError(f"protocol version out of range: {self.version}")
-
-
-@dataclass(frozen=True, slots=True)
-class GetUrControlVersion:
-    """``v`` request, header only.
-
-    Layout::
-
-        00 03 76
-    """
-
-
-@dataclass(frozen=True, slots=True)
-class TextMessage:
-    """``M`` from the client; same layout in protocol 1 and 2.
-
-    Layout::
-
-        size 4D | u8 N | message (N) | u8 K | source (K) | u8 level
-    """
-
-    message: str
-    source: str
-    level: int
-
-    def __post_init__(self) -> None:
-        if not 0 <= self.level <= 0xFF:
-            raise ValueError(f"text message level out of range: {self.level}")
-
-
-@dataclass(frozen=True, slots=True)
-class SetupOutputs:
-    """``O`` request (``frequency`` is ``None`` in protocol 1).
-
-    Layout::
-
-        v1: size 4F | "name,name,..."
-        v2: size 4F | f64 frequency | "name,name,..."
-    """
-
-    frequency: float | None
-    names: tuple[str, ...]
-
-
-@dataclass(frozen=True, slots=True)
-class SetupInputs:
-    """``I`` request, same in protocol 1 and 2.
-
-    Layout::
-
-        size 49 | "name,name,..."
-    """
-
-    names: tuple[str, ...]
-
-
-@dataclass(frozen=True, slots=True)
-class Start:
-    """``S`` request, header only.
-
-    Layout::
-
-        00 03 53
-    """
-
-
-@dataclass(frozen=True, slots=True)
-class Pause:
-    """``P`` request, header only.
-
-    Layout::
-
-        00 03 50
-    """
-
-
-@dataclass(frozen=True, slots=True)
-class InputData:
-    """``U`` from the client, decoded with the input recipe it names::
-
-        size 55 | u8 input recipe id | values in recipe order, big-endian, unpadded
-
-    ``values`` maps each field name to an ``int``, ``float``, ``bool`` or tuple (vectors).
-    """
-
-    recipe_id: int
-    values: dict[str, object]
-
-
-Event = (
-    RequestProtocolVersion
-    | GetUrControlVersion
-    | TextMessage
-    | SetupOutputs
-    | SetupInputs
-    | Start
-    | Pause
-    | InputData
-)
-
-
-# ------------------------------------------------------------------------- recipes
-
-
-def _struct_for(types: Iterable[str]) -> struct.Struct:
-    return struct.Struct(">" + "".join(RTDE_TYPES[t].fmt for t in types))
-
-
-@dataclass(frozen=True, slots=True)
-class OutputRecipe:
-    """The connection's output recipe as replied to the client.
-
-    ``recipe_id`` is 0 when the recipe is invalid (a NOT_FOUND / IN_USE name, a bad
-    frequency or an oversized package); ``period_ticks`` is then ``None``.
-    """
-
-    recipe_id: int
-    names: tuple[str, ...]
-    types: tuple[str, ...]
-    frequency: float | None
-    period_ticks: int | None
-
-    @property
-    def valid(self) -> bool:
-        return self.recipe_id != 0
-
-
-@dataclass(frozen=True, slots=True)
-class InputRecipe:
-    """An accepted input recipe: id 1..255, names and their types, in request order."""
-
-    recipe_id: int
-    names: tuple[str, ...]
-    types: tuple[str, ...]
-
-
-class _CompiledOutputs:
-    """Hot-path form of a valid output recipe: one Struct, one getter per field.
-
-    Shared by every connection with the same recipe (:func:`_compiled_outputs_for`), and so
-    is the last package it encoded: a tick's snapshot is encoded once per distinct recipe,
-    however many clients subscribe to it.
-    """
-
-    __slots__ = ("struct", "plan", "types", "prefix_v1", "prefix_v2", "_last")
-
-    def __init__(self, fields: Sequence[RtdeField], recipe_id: int) -> None:
-        self.types = tuple(f.rtde_type for f in fields)
-        self.struct = _struct_for(self.types)
-        plan: list[tuple[Getter, bool]] = []
-        for f in fields:
-            assert f.getter is not None
-            plan.append((f.getter, f.count > 1))
-        self.plan = tuple(plan)
-        size = self.struct.size
-        self.prefix_v1 = HEADER.pack(HEADER_SIZE + size, PacketType.DATA_PACKAGE)
-        self.prefix_v2 = HEADER.pack(HEADER_SIZE + 1 + size, PacketType.DATA_PACKAGE) + bytes(
-            (recipe_id,)
-        )
-        self._last: tuple[RobotState | None, bytes] = (None, b"")
-
-    def body(self, state: RobotState) -> bytes:
-        """The packed values of ``state`` (encoded once per state, then reused)."""
-        last = self._last
-        if last[0] is state:
-            return last[1]
-        values: list[object] = []
-        append = values.append
-        extend = values.extend
-        for get, is_vector in self.plan:
-            if is_vector:
-                extend(get(state))  # type: ignore[arg-type]
-            else:
-                append(get(state))
-        try:
-            body = self.struct.pack(*values)
-        except struct.error:
-            body = self.struct.pack(*_sanitise(values, self.types))
-        self._last = (state, body)
-        return body
-
-
-@functools.lru_cache(maxsize=256)
-def _compiled_outputs_for(names: tuple[str, ...]) -> _CompiledOutputs:
-    """The compiled form of a valid output recipe, one per distinct name list."""
-    return _CompiledOutputs([OUTPUT_FIELDS[n] for n in names], OUTPUT_RECIPE_ID)
-
-
-class _CompiledInputs:
-    """Decoder of one accepted input recipe."""
-
-    __slots__ = ("recipe", "struct", "layout")
-
-    def __init__(self, recipe: InputRecipe) -> None:
-        self.recipe = recipe
-        self.struct = _struct_for(recipe.types)
-        layout: list[tuple[str, int, int]] = []
-        offset = 0
-        for name, rtde_type in zip(recipe.names, recipe.types, strict=True):
-            count = RTDE_TYPES[rtde_type].count
-            layout.append((name, offset, count))
-            offset += count
-        self.layout = tuple(layout)
-
-    def decode(self, data: bytes) -> dict[str, object]:
-        flat = self.struct.unpack(data)
-        values: dict[str, object] = {}
-        for name, start, count in self.layout:
-            values[name] = flat[start] if count == 1 else flat[start : start + count]
-        return values
 
 
 # ---------------------------------------------------------------- session machine
@@ -436,67 +192,6 @@ SESSION_TRANSITIONS: Final[Mapping[tuple[SessionState, SessionTrigger], SessionS
 )
 
 
-# ---------------------------------------------------------------------- name lists
-
-_NAME_LIST_STRIP = " \t\r\n\x00"
-
-
-def _parse_names(raw: bytes) -> tuple[str, ...]:
-    """Split a setup request's name list; tolerate one trailing comma and whitespace."""
-    if len(raw) > MAX_NAME_LIST_BYTES:
-        raise ValueError(
-            f"variable name list is {len(raw)} bytes, the limit is {MAX_NAME_LIST_BYTES}"
-        )
-    text = raw.decode("latin-1").strip(_NAME_LIST_STRIP)
-    if text.endswith(","):
-        text = text[:-1]
-    if not text.strip(_NAME_LIST_STRIP):
-        raise ValueError("empty variable name list")
-    return tuple(name.strip(_NAME_LIST_STRIP) for name in text.split(","))
-
-
-def _clip(text: str, limit: int) -> bytes:
-    return text.encode("ascii", "replace")[:limit]
-
-
-# -------------------------------------------------------------- value coercion
-
-_INT_RANGES: Final = {
-    "B": (0, 0xFF),
-    "I": (0, 0xFFFFFFFF),
-    "Q": (0, 0xFFFFFFFFFFFFFFFF),
-    "i": (-0x80000000, 0x7FFFFFFF),
-}
-
-
-def _coerce(fmt_char: str, value: object) -> object:
-    """Slow path: force one value into its wire type (clamped, never raising)."""
-    if fmt_char == "?":
-        try:
-            return bool(value)
-        except Exception:
-            return False
-    if fmt_char == "d":
-        try:
-            return float(value)  # type: ignore[arg-type]
-        except Exception:
-            return 0.0
-    low, high = _INT_RANGES[fmt_char]
-    try:
-        number = int(value)  # type: ignore[call-overload]
-    except Exception:
-        number = 0
-    return min(max(number, low), high)
-
-
-def _sanitise(values: list[object], types: Sequence[str]) -> list[object]:
-    chars: list[str] = []
-    for t in types:
-        rtde_type = RTDE_TYPES[t]
-        chars.extend(rtde_type.fmt[-1] * rtde_type.count)
-    return [_coerce(c, v) for c, v in zip(chars, values, strict=True)]
-
-
 # ---------------------------------------------------------------------- connection
 
 
@@ -524,8 +219,8 @@ class RtdeConnection:
         self._eof = False
         self._dead = False
         self._output_recipe: OutputRecipe | None = None
-        self._compiled_outputs: _CompiledOutputs | None = None
-        self._inputs: dict[int, _CompiledInputs] = {}
+        self._compiled_outputs: CompiledOutputs | None = None
+        self._inputs: dict[int, CompiledInputs] = {}
         self._next_input_id = 1
         self._pending_error: str | None = None
         self._parsers: dict[int, Callable[[bytes], Event]] = {
@@ -682,9 +377,9 @@ class RtdeConnection:
             raise ValueError(f"expected no payload, got {len(payload)} bytes")
 
     def _parse_request_protocol_version(self, payload: bytes) -> RequestProtocolVersion:
-        if len(payload) != _U16.size:
+        if len(payload) != U16.size:
             raise ValueError(f"expected a 2-byte version, got {len(payload)} bytes")
-        return RequestProtocolVersion(_U16.unpack(payload)[0])
+        return RequestProtocolVersion(U16.unpack(payload)[0])
 
     def _parse_get_urcontrol_version(self, payload: bytes) -> GetUrControlVersion:
         self._expect_empty(payload)
@@ -711,14 +406,14 @@ class RtdeConnection:
 
     def _parse_setup_outputs(self, payload: bytes) -> SetupOutputs:
         if self._protocol_version == 1:
-            return SetupOutputs(frequency=None, names=_parse_names(payload))
-        if len(payload) < _F64.size:
+            return SetupOutputs(frequency=None, names=parse_names(payload))
+        if len(payload) < F64.size:
             raise ValueError("missing the 8-byte output frequency")
-        (frequency,) = _F64.unpack_from(payload)
-        return SetupOutputs(frequency=frequency, names=_parse_names(payload[_F64.size :]))
+        (frequency,) = F64.unpack_from(payload)
+        return SetupOutputs(frequency=frequency, names=parse_names(payload[F64.size :]))
 
     def _parse_setup_inputs(self, payload: bytes) -> SetupInputs:
-        return SetupInputs(names=_parse_names(payload))
+        return SetupInputs(names=parse_names(payload))
 
     def _parse_start(self, payload: bytes) -> Start:
         self._expect_empty(payload)
@@ -755,11 +450,11 @@ class RtdeConnection:
         accepted = version in SUPPORTED_PROTOCOL_VERSIONS
         if accepted:
             self._protocol_version = version
-        return _packet(PacketType.REQUEST_PROTOCOL_VERSION, _U8.pack(int(accepted)))
+        return frame(PacketType.REQUEST_PROTOCOL_VERSION, U8.pack(int(accepted)))
 
     def controller_version(self, major: int, minor: int, bugfix: int, build: int) -> bytes:
         """Reply to ``v``: ``00 13 76 | u32 major | u32 minor | u32 bugfix | u32 build``."""
-        return _packet(PacketType.GET_URCONTROL_VERSION, _VERSION.pack(major, minor, bugfix, build))
+        return frame(PacketType.GET_URCONTROL_VERSION, UR_VERSION.pack(major, minor, bugfix, build))
 
     def _available(self, f: RtdeField | None) -> bool:
         return f is not None and f.available(self._software_version)
@@ -808,9 +503,9 @@ class RtdeConnection:
                 ratio = self._hz / frequency  # inf for subnormal frequencies
                 ticks = math.floor(ratio + 1e-9) if math.isfinite(ratio) else MAX_PERIOD_TICKS
                 period = max(cycle, min(ticks * cycle, MAX_PERIOD_TICKS))
-        compiled: _CompiledOutputs | None = None
+        compiled: CompiledOutputs | None = None
         if valid:
-            compiled = _compiled_outputs_for(tuple(f.name for f in fields))
+            compiled = compiled_outputs_for(tuple(f.name for f in fields))
             if len(compiled.prefix_v2) + compiled.struct.size > MAX_PACKET_SIZE:
                 valid, compiled = False, None
                 self._pending_error = "output recipe too large for one RTDE package"
@@ -825,8 +520,8 @@ class RtdeConnection:
         self._compiled_outputs = compiled
         body = ",".join(types).encode("ascii")
         if self._protocol_version >= 2:
-            body = _U8.pack(recipe_id) + body
-        return _packet(PacketType.CONTROL_PACKAGE_SETUP_OUTPUTS, body)
+            body = U8.pack(recipe_id) + body
+        return frame(PacketType.CONTROL_PACKAGE_SETUP_OUTPUTS, body)
 
     def setup_inputs_reply(self, names: Sequence[str], in_use: Collection[str]) -> bytes:
         """Resolve and store an input recipe; reply to ``I`` (same layout in v1 and v2)::
@@ -858,9 +553,9 @@ class RtdeConnection:
             recipe_id = self._next_input_id
             self._next_input_id += 1
             recipe = InputRecipe(recipe_id=recipe_id, names=tuple(names), types=tuple(types))
-            self._inputs[recipe_id] = _CompiledInputs(recipe)
-        body = _U8.pack(recipe_id) + ",".join(types).encode("ascii")
-        return _packet(PacketType.CONTROL_PACKAGE_SETUP_INPUTS, body)
+            self._inputs[recipe_id] = CompiledInputs(recipe)
+        body = U8.pack(recipe_id) + ",".join(types).encode("ascii")
+        return frame(PacketType.CONTROL_PACKAGE_SETUP_INPUTS, body)
 
     def start_reply(self) -> bytes:
         """Reply to ``S``: ``00 04 53 | u8 accepted``; accepted only with a valid output recipe.
@@ -872,7 +567,7 @@ class RtdeConnection:
         self._transition(
             SessionTrigger.START_ACCEPTED if accepted else SessionTrigger.START_REFUSED
         )
-        return _packet(PacketType.CONTROL_PACKAGE_START, _U8.pack(int(accepted)))
+        return frame(PacketType.CONTROL_PACKAGE_START, U8.pack(int(accepted)))
 
     def pause_reply(self) -> bytes:
         """Reply to ``P``: ``00 04 50 01`` (always accepted); output packages stop.
@@ -881,7 +576,7 @@ class RtdeConnection:
             SessionStateError: the connection is closed.
         """
         self._transition(SessionTrigger.PAUSE)
-        return _packet(PacketType.CONTROL_PACKAGE_PAUSE, _U8.pack(1))
+        return frame(PacketType.CONTROL_PACKAGE_PAUSE, U8.pack(1))
 
     def text_message(self, message: str, source: str, level: int) -> bytes:
         """A server-to-client ``M`` in the current protocol version::
@@ -890,12 +585,12 @@ class RtdeConnection:
         v2: size 4D | u8 N | message (N <= 255) | u8 K | source (K <= 255) | u8 level
         """
         if self._protocol_version == 1:
-            body = _U8.pack(level) + _clip(message, MAX_PACKET_SIZE - HEADER_SIZE - 1)
+            body = U8.pack(level) + clip_text(message, MAX_PACKET_SIZE - HEADER_SIZE - 1)
         else:
-            msg = _clip(message, 0xFF)
-            src = _clip(source, 0xFF)
-            body = _U8.pack(len(msg)) + msg + _U8.pack(len(src)) + src + _U8.pack(level)
-        return _packet(PacketType.TEXT_MESSAGE, body)
+            msg = clip_text(message, 0xFF)
+            src = clip_text(source, 0xFF)
+            body = U8.pack(len(msg)) + msg + U8.pack(len(src)) + src + U8.pack(level)
+        return frame(PacketType.TEXT_MESSAGE, body)
 
     def data_package(self, state: RobotState) -> bytes | None:
         """The output package for ``state``, or ``None`` when not streaming::
@@ -919,92 +614,3 @@ class RtdeConnection:
         if new is None:
             raise SessionStateError(f"{trigger.value!r} is illegal in state {self._state.value!r}")
         self._state = new
-
-
-# ------------------------------------------------------- client-side helpers
-# Used by tests and by fake clients (benchmarks, server tests); the server never calls them.
-
-
-def encode_client_event(event: Event, protocol_version: int = 2) -> bytes:
-    """Serialise a client-to-server event exactly as a UR client would send it.
-
-    ``InputData`` values are packed in dict order with the catalogue types of their names.
-
-    Raises:
-        ValueError: a field the catalogue does not know, or a text longer than 255 bytes.
-    """
-    if isinstance(event, RequestProtocolVersion):
-        return _packet(PacketType.REQUEST_PROTOCOL_VERSION, _U16.pack(event.version))
-    if isinstance(event, GetUrControlVersion):
-        return _packet(PacketType.GET_URCONTROL_VERSION, b"")
-    if isinstance(event, TextMessage):
-        msg = event.message.encode("utf-8")
-        src = event.source.encode("utf-8")
-        if len(msg) > 0xFF or len(src) > 0xFF:
-            raise ValueError("text message or source longer than 255 bytes")
-        body = _U8.pack(len(msg)) + msg + _U8.pack(len(src)) + src + _U8.pack(event.level)
-        return _packet(PacketType.TEXT_MESSAGE, body)
-    if isinstance(event, SetupOutputs):
-        names = ",".join(event.names).encode("ascii")
-        if protocol_version >= 2:
-            frequency = float(CONTROLLER_HZ) if event.frequency is None else event.frequency
-            names = _F64.pack(frequency) + names
-        return _packet(PacketType.CONTROL_PACKAGE_SETUP_OUTPUTS, names)
-    if isinstance(event, SetupInputs):
-        return _packet(PacketType.CONTROL_PACKAGE_SETUP_INPUTS, ",".join(event.names).encode())
-    if isinstance(event, Start):
-        return _packet(PacketType.CONTROL_PACKAGE_START, b"")
-    if isinstance(event, Pause):
-        return _packet(PacketType.CONTROL_PACKAGE_PAUSE, b"")
-    if isinstance(event, InputData):
-        types = []
-        flat: list[object] = []
-        for name, value in event.values.items():
-            f = INPUT_FIELDS.get(name)
-            if f is None:
-                raise ValueError(f"unknown RTDE input {name!r}")
-            types.append(f.rtde_type)
-            if f.count == 1:
-                flat.append(value)
-            else:
-                flat.extend(value)  # type: ignore[arg-type]
-        body = _U8.pack(event.recipe_id) + _struct_for(types).pack(*flat)
-        return _packet(PacketType.DATA_PACKAGE, body)
-    raise TypeError(f"not a client event: {event!r}")
-
-
-def iter_packets(data: bytes) -> Iterator[tuple[int, bytes]]:
-    """Split a byte string of whole RTDE packets into ``(type, payload)`` pairs.
-
-    Raises:
-        ValueError: a header with size < 3 or a truncated last packet.
-    """
-    offset = 0
-    while offset < len(data):
-        if len(data) - offset < HEADER_SIZE:
-            raise ValueError("truncated RTDE header")
-        size, ptype = HEADER.unpack_from(data, offset)
-        if size < HEADER_SIZE or offset + size > len(data):
-            raise ValueError(f"bad or truncated RTDE package at offset {offset}")
-        yield ptype, data[offset + HEADER_SIZE : offset + size]
-        offset += size
-
-
-def unpack_data_package(
-    payload: bytes, types: Sequence[str], protocol_version: int
-) -> tuple[int | None, list[object]]:
-    """Decode a server data package payload as a client does: ``(recipe_id, values)``.
-
-    ``recipe_id`` is ``None`` in protocol 1 (no id byte); vectors come back as tuples.
-    """
-    recipe_id: int | None = None
-    if protocol_version >= 2:
-        recipe_id, payload = payload[0], payload[1:]
-    flat = _struct_for(types).unpack(payload)
-    values: list[object] = []
-    offset = 0
-    for t in types:
-        count = RTDE_TYPES[t].count
-        values.append(flat[offset] if count == 1 else flat[offset : offset + count])
-        offset += count
-    return recipe_id, values

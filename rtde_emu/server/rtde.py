@@ -4,7 +4,7 @@ Each connection owns one sans-IO :class:`RtdeConnection`. Setup requests are ans
 (clients time out after 1 s); input packages go to the controller for the next tick. Once
 started, the connection is a stream (server/base.py): in the tick thread, every snapshot whose
 step falls on the recipe's period is encoded (once per distinct recipe and tick, shared by the
-connections that use it: protocol/rtde.py) and written in one piece. The codec is used from
+connections that use it: protocol/rtde_recipes.py) and written in one piece. The codec is used from
 two threads, so both hold the connection's lock. A peer that stops reading loses frames, and
 is disconnected after ``STALL_LIMIT_S`` of not reading, like the real controller when its send
 buffer overflows.
