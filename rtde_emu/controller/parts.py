@@ -29,7 +29,7 @@ import numpy as np
 
 from rtde_emu.controller.gripper import RobotiqGripper
 from rtde_emu.controller.modes import ModeMachine
-from rtde_emu.controller.planning import PendingAppend, PlannedMotion, PlanRefusal
+from rtde_emu.controller.planning import PendingAppend, PlannedMotion, PlanRefusal, submit_plan
 from rtde_emu.controller.registers import Registers
 from rtde_emu.physics.blend import SequenceMotion
 from rtde_emu.physics.plant import Plant
@@ -59,6 +59,7 @@ class ArmSetpoint:
         "held_q",
         "jumped",
         "pending_append",
+        "pending_zones",
     )
 
     def __init__(
@@ -81,6 +82,8 @@ class ArmSetpoint:
         self.jumped = False  # the arm was put elsewhere this tick: no previous snapshot
         # the next segment of the running blended sequence, planned off the tick (planning.py)
         self.pending_append: PendingAppend | None = None
+        # the knots of tool-space blends being made off the tick: (sequence, segment, plan)
+        self.pending_zones: list[tuple[SequenceMotion, int, PlannedMotion]] = []
 
     def begin_stop(self, decel: float) -> None:
         """Replace the motion by a stop at ``decel`` rad/s^2 from the current setpoint."""
@@ -116,6 +119,8 @@ class ArmSetpoint:
         path (the motion reports its own scaled speeds)."""
         if self.pending_append is not None:
             self._settle_append(self.pending_append)
+        if self.pending_zones:
+            self._settle_zones()
         motion = self.motion
         if motion is None or not powered:
             if not powered:
@@ -166,8 +171,36 @@ class ArmSetpoint:
                 return
             if pending.plan.error is None:
                 pending.index = seq.attach(pending.plan.planned)  # type: ignore[arg-type]
+                self.plan_zone(seq, pending.index, pending.planner)
         self.pending_append = None
         seq.pending = False
+
+    def plan_zone(self, seq: SequenceMotion, index: int, planner: Executor | None) -> None:
+        """Have the knots of the blend into segment ``index`` made, now that it is attached
+        (physics/blend.py, "Knots in time"): on the planner's thread, taken by the first tick
+        after they are ready (the ticks before solve the blend as ever); without a planner,
+        in the call, as the segment was planned."""
+        make = seq.zone_plan(index)
+        if make is None:
+            return
+        plan = submit_plan(planner, make, PlanRefusal.RUNTIME_ERROR)
+        if plan is None:
+            seq.add_zone(index, make())
+        else:
+            self.pending_zones.append((seq, index, plan))
+
+    def _settle_zones(self) -> None:
+        """Give the sequence the knots made off the tick; forget those of a sequence that is no
+        longer the motion or is stopping (their result is never used)."""
+        waiting = []
+        for seq, index, plan in self.pending_zones:
+            if self.motion is not seq or seq.stopping:
+                continue
+            if not plan.poll():
+                waiting.append((seq, index, plan))
+            elif plan.error is None:
+                seq.add_zone(index, plan.planned)  # type: ignore[arg-type]
+        self.pending_zones = waiting
 
     def finish_append(self) -> None:
         """Wait for the segment being planned and attach it now (a second blended move comes

@@ -94,12 +94,13 @@ class PendingAppend:
     """A segment of a blended sequence being planned off the tick (see the module docstring):
     the sequence, the plan, and the segment's index once the tick attached it."""
 
-    __slots__ = ("seq", "plan", "index")
+    __slots__ = ("seq", "plan", "index", "planner")
 
-    def __init__(self, seq: object, plan: PlannedMotion) -> None:
+    def __init__(self, seq: object, plan: PlannedMotion, planner: Executor | None) -> None:
         self.seq = seq
         self.plan = plan
         self.index: int | None = None
+        self.planner = planner  # the one that plans it: its blend's knots are made there too
 
 
 class TickGate:

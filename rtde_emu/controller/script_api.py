@@ -326,9 +326,10 @@ class ScriptApi:
                 )
                 if planned is not None:  # the arm goes on meanwhile (controller/planning.py)
                     seq.pending = True
-                    arm.pending_append = PendingAppend(seq, planned)
+                    arm.pending_append = PendingAppend(seq, planned, c.planner)
                     return PlannedBlendHandle(arm, r, pending=arm.pending_append)
                 index = seq.attach(seq.plan_next(spec))
+                arm.plan_zone(seq, index, None)  # no planner: its blend's knots in the call too
                 return BlendHandle(arm, seq, seq.blend_entry_time(index, r))
             model, q0, tcp = c.model, arm.target_q.copy(), arm.tcp
 

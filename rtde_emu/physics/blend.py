@@ -10,8 +10,8 @@ segment k is still decelerating into waypoint k, and the two displacements are a
 
 * both moves linear (movel/movep): in tool space. The TCP position is
   ``p_k(t) + (p_k+1(t') - P_k)`` and the orientation ``R_k+1(t') R_k^T R_k(t)`` (the rotation
-  still due from segment k+1 applied to segment k's current orientation); IK every tick,
-  nearest the previous setpoint.
+  still due from segment k+1 applied to segment k's current orientation); IK nearest the
+  previous setpoint, or the zone's knots (below).
 * otherwise (a movej on either side): in joint space, ``q_k(t) + (q_k+1(t') - Q_k)``.
 
 Both segments have trapezoid speed profiles, so during the overlap one decelerates while the
@@ -31,6 +31,24 @@ previous kept waypoint, or when ``r_k`` exceeds the distance to the next waypoin
 distances, in metres, also for movej). The last move's radius is ignored: the sequence ends at
 rest on the last target.
 
+*Knots in time for a tool-space blend.* The summed pose is a smooth function of the
+sequence's time alone within the zone (segment k decelerates and segment k+1 accelerates
+throughout it, each on one piece of its profile), so the joints are too. Once segment k+1 is
+attached, so that its start is known, its zone's knots are made (:meth:`SequenceMotion.zone_plan`:
+on the planner's thread when there is one, controller/parts.py; in the call without one; with
+the plan for a sequence planned at once): the exact IK and joint speeds at knots
+``ZONE_SPAN_S`` apart (then as wide as the last span that held, or twice that where its error
+was far below the tolerances, up to ``ZONE_MAX_SPAN_S``), each span checked at its middle
+against the exact solve (``SPAN_Q_TOLERANCE`` for the joints, ``ZONE_QD_TOLERANCE`` for their
+speeds) and halved up to ``SPAN_HALVINGS`` times where it misses. From the tick they are
+there (:meth:`SequenceMotion.add_zone`) the zone's ticks take the cubic Hermite curve through
+them (``HermiteSpan``, as a linear move's knots along its path) instead of an IK and a 6x6
+solve each. The ticks before, the stretch beyond a span that could not be made (a
+singularity, a branch change, an unreachable pose) and a setpoint of the curve that would
+jump from the last one solve the exact IK tick by tick, as before, with their errors at the
+tick where they happen. tests/physics/test_blend.py holds the zone's setpoints to the exact
+solve.
+
 Limitations: movep blends are those of movel (the speed dips through the corner as for movel,
 instead of UR's constant tool speed); a blend's joint speeds are not re-checked against the
 limits (each term respects them); ``stop(a)`` (stopj/stopl) decelerates along the current joint
@@ -40,8 +58,9 @@ velocity (joint blends) or TCP twist (tool blends).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -58,7 +77,13 @@ from rtde_emu.physics.pacing import checkpoint
 from rtde_emu.physics.robots import RobotModel
 from rtde_emu.physics.trajectory.limits import jump_error, jumping_joint
 from rtde_emu.physics.trajectory.motion import TICK, Motion, MotionError, Setpoint, Vec
-from rtde_emu.physics.trajectory.planned import JointMotion, LinearMotion
+from rtde_emu.physics.trajectory.planned import (
+    SPAN_HALVINGS,
+    SPAN_Q_TOLERANCE,
+    HermiteSpan,
+    JointMotion,
+    LinearMotion,
+)
 from rtde_emu.physics.trajectory.planners import plan_movej, plan_movel, plan_stop, plan_stopl
 
 MOVE_KINDS = ("movej", "movel", "movep")
@@ -73,6 +98,16 @@ BLEND_SKIPPED: dict[str, tuple[int, int, str]] = {
 }
 
 _SPEED_SAMPLES = 400
+ZONE_KNOTS = True
+"""False: every tick of a tool-space blend solves the exact IK (bench/headroom.py's reference)."""
+ZONE_SPAN_S = 0.016
+"""Sequence time between the first two knots of a blend zone [s] (8 ticks); later spans are as
+wide as the last one that held, or twice that (up to ``ZONE_MAX_SPAN_S``) where its error was far
+below the tolerances."""
+ZONE_MAX_SPAN_S = 0.064
+ZONE_QD_TOLERANCE = 1e-6
+"""Largest error [rad/s] of the joint speeds a zone's span may have at its middle (a
+millionth of a radian a second: far below what the arm's encoders resolve in a tick)."""
 _PEAK_FRACTION = 0.999
 
 
@@ -213,12 +248,14 @@ class SequenceMotion:
         tcp: FloatVec,
         warnings: list[str],
         warning_codes: list[tuple[int, int]],
+        zones: dict[int, _Zone] | None = None,
     ) -> None:
         self._model = model
         self._tcp = tuple(float(x) for x in tcp)
         self._tcp_m = pose_to_matrix(self._tcp)
         self._pieces = pieces
         self._tool_blend = tool_blend  # per corner between piece i and i+1
+        self._zones = zones or {}  # a tool-space blend's knots, by the index of its later piece
         self.warnings = warnings
         self.warning_codes = warning_codes
         self._t = 0.0
@@ -306,6 +343,23 @@ class SequenceMotion:
         self.pending = False
         return len(self._pieces) - 1
 
+    def zone_plan(self, index: int) -> Callable[[], _Zone | None] | None:
+        """The making of the knots of the tool-space blend into attached segment ``index``
+        (module docstring), for :meth:`add_zone`; None when that corner is not a tool-space
+        blend. It reads only what the two segments' planning and the attach fixed, so it may
+        run on another thread while the sequence is stepped."""
+        if index < 1 or not self._tool_blend[index - 1]:
+            return None
+        last, nxt = self._pieces[index - 1], self._pieces[index]
+        model, tcp, t0 = self._model, self._tcp, nxt.t0
+        return lambda: _zone_knots(model, last, nxt, t0, tcp)
+
+    def add_zone(self, index: int, zone: _Zone | None) -> None:
+        """The blend into segment ``index`` takes its setpoints from ``zone`` from now on
+        (:meth:`zone_plan`; ticks already past its spans solve as before)."""
+        if zone is not None:
+            self._zones[index] = zone
+
     @property
     def duration(self) -> float:
         if self._stop is not None:
@@ -371,9 +425,17 @@ class SequenceMotion:
         elif len(active) == 1:
             q, qd, _ = outs[active[0]]
         elif tool:
-            # one IK for the summed pose; both segments follow it (no IK of their own)
+            # one IK for the summed pose, or the zone's knots (module docstring); both
+            # segments follow it (no IK of their own)
             i, k = active
-            q, qd = self._tool_sum(i, k, t_new, dt)
+            zone = self._zones.get(k)
+            knot = zone.setpoint(t_new) if zone is not None else None
+            if knot is not None and jumping_joint(self._q, knot[0], self._qd_max, dt) is None:
+                q, qd = knot
+            else:
+                if knot is not None:  # the curve would jump: this zone solves tick by tick
+                    del self._zones[k]
+                q, qd = self._tool_sum(i, k, t_new, dt)
             for n in (i, k):
                 p = self._pieces[n]
                 m = p.motion
@@ -397,16 +459,7 @@ class SequenceMotion:
 
     def _tool_sum(self, i: int, k: int, t: float, dt: float) -> tuple[Vec, Vec]:
         pi, pk = self._pieces[i], self._pieces[k]
-        mi, mk = pi.motion, pk.motion
-        assert isinstance(mi, LinearMotion) and isinstance(mk, LinearMotion)
-        ti, tk = min(t - pi.t0, mi.duration), min(t - pk.t0, mk.duration)
-        a = mi.tcp_pose_at(ti)
-        b = mk.tcp_pose_at(tk)
-        w = pi.p_end  # the waypoint between them
-        rel = b[:3, :3] @ w[:3, :3].T
-        pose = np.eye(4)
-        pose[:3, :3] = rel @ a[:3, :3]
-        pose[:3, 3] = a[:3, 3] + b[:3, 3] - w[:3, 3]
+        pose, twist = _summed(pi, pk, pk.t0, t)
         q = ik_nearest(self._model, pose, self._q, self._tcp)
         if q is None:
             raise MotionError(
@@ -416,10 +469,8 @@ class SequenceMotion:
         if j is not None:
             jump = float(abs(q[j] - self._q[j]))
             raise jump_error(self._model, pk.kind, j, jump, q, "in the blend")
-        ta, tb = mi.tcp_twist_at(ti), mk.tcp_twist_at(tk)
-        twist = np.concatenate([ta[:3] + tb[:3], rel @ ta[3:] + tb[3:]])
         try:
-            qd = np.linalg.solve(jacobian(self._model, q, self._tcp), twist)
+            qd = cast(Vec, np.linalg.solve(jacobian(self._model, q, self._tcp), twist))
         except np.linalg.LinAlgError:
             qd = (q - self._q) / dt if dt > 0.0 else np.zeros(6)
         return q, qd
@@ -438,6 +489,102 @@ class SequenceMotion:
             self._stop = plan_stopl(self._model, self._q, self._qd, a, self._tcp)
         else:
             self._stop = plan_stop(self._q, self._qd, a)
+
+
+class _Zone:
+    """A tool-space blend's knots (module docstring): contiguous spans of the sequence's time
+    from ``t0``, the time its later segment starts at when attached on time."""
+
+    __slots__ = ("at", "spans", "t0")
+
+    def __init__(self, t0: float, spans: list[HermiteSpan]) -> None:
+        self.t0, self.spans, self.at = t0, spans, 0
+
+    def setpoint(self, t: float) -> tuple[Vec, Vec] | None:
+        """Joints and joint speeds at sequence time ``t`` from the span around it, or None
+        (beyond the spans made)."""
+        spans, i = self.spans, self.at
+        while i < len(spans) and spans[i].s_b < t:
+            i += 1  # the ticks go forward: the spans passed are not looked at again
+        self.at = i
+        if i == len(spans) or t < spans[i].s_a:
+            return None
+        return spans[i].at(t)
+
+
+def _summed(last: _Piece, nxt: _Piece, t0: float, t: float) -> tuple[NDArray[np.float64], Vec]:
+    """A tool-space blend's TCP pose and twist (unscaled) at sequence time ``t``, ``nxt``
+    starting at ``t0`` (module docstring): ``last``'s own, with the way ``nxt`` has gone."""
+    mi, mk = last.motion, nxt.motion
+    assert isinstance(mi, LinearMotion) and isinstance(mk, LinearMotion)
+    ti, tk = min(t - last.t0, mi.duration), min(t - t0, mk.duration)
+    a = mi.tcp_pose_at(ti)
+    b = mk.tcp_pose_at(tk)
+    w = last.p_end  # the waypoint between them
+    rel = b[:3, :3] @ w[:3, :3].T
+    pose = np.eye(4)
+    pose[:3, :3] = rel @ a[:3, :3]
+    pose[:3, 3] = a[:3, 3] + b[:3, 3] - w[:3, 3]
+    ta, tb = mi.tcp_twist_at(ti), mk.tcp_twist_at(tk)
+    return pose, np.concatenate([ta[:3] + tb[:3], rel @ ta[3:] + tb[3:]])
+
+
+def _zone_knots(
+    model: RobotModel, last: _Piece, nxt: _Piece, t0: float, tcp: FloatVec
+) -> _Zone | None:
+    """The knots of the tool-space blend from ``last`` into ``nxt``, which starts at sequence
+    time ``t0`` (module docstring), or None: no zone, or not even its first span could be
+    made (the ticks solve it)."""
+    if not (ZONE_KNOTS and last.linear and nxt.linear) or t0 >= last.end:
+        return None
+    # the zone ends where ``last`` does, and its tick after that still sums the two (``last``
+    # holding its end): a last span covers that tick, from the zone's end (where the sum's
+    # acceleration jumps) on
+    t_end, t_tail = last.end, last.end + 2.0 * TICK
+
+    def knot(t: float, near: Vec) -> tuple[Vec, Vec] | None:
+        checkpoint()  # beside the tick: give way to it (physics/pacing.py)
+        pose, twist = _summed(last, nxt, t0, t)
+        q = ik_nearest(model, pose, near, tcp)
+        if q is None:
+            return None
+        try:
+            return q, cast(Vec, np.linalg.solve(jacobian(model, q, tcp), twist))
+        except np.linalg.LinAlgError:
+            return None
+
+    first = knot(t0, last.q_end)  # near the waypoint: the branch the last segment ends on
+    if first is None:
+        return None
+    t_a, (q_a, qd_a) = t0, first
+    spans: list[HermiteSpan] = []
+    width = ZONE_SPAN_S
+    while t_a < t_tail - 1e-12:
+        made, worst = None, math.inf
+        stop = t_end if t_a < t_end - 1e-12 else t_tail
+        for _ in range(SPAN_HALVINGS + 1):
+            t_b = min(t_a + width, stop)
+            end, middle = knot(t_b, q_a), knot(0.5 * (t_a + t_b), q_a)
+            if end is not None and middle is not None:
+                span = HermiteSpan(t_a, t_b, q_a, qd_a, *end)
+                q_m, qd_m = span.at(0.5 * (t_a + t_b))
+                worst = max(
+                    float(np.max(np.abs(q_m - middle[0]))) / SPAN_Q_TOLERANCE,
+                    float(np.max(np.abs(qd_m - middle[1]))) / ZONE_QD_TOLERANCE,
+                )
+                if worst <= 1.0:
+                    made = span
+                    break
+            width *= 0.5
+        if made is None:
+            break  # the ticks solve the rest of the zone
+        spans.append(made)
+        # the error grows as the width to the fourth: the next one twice as wide where that
+        # would still hold with a margin
+        if worst < 1 / 32:
+            width = min(2.0 * width, ZONE_MAX_SPAN_S)
+        t_a, q_a, qd_a = made.s_b, made.q_b, made.dq_b
+    return _Zone(t0, spans) if spans else None
 
 
 def _plan_piece(model: RobotModel, q: Vec, spec: MoveSpec, tcp_t: tuple[float, ...]) -> _Piece:
@@ -527,6 +674,7 @@ def plan_sequence(
         q = piece.q_end
 
     tool_blend: list[bool] = []
+    zones: dict[int, _Zone] = {}
     t0 = 0.0
     for n, piece in enumerate(pieces):
         piece.t0 = t0
@@ -535,9 +683,13 @@ def plan_sequence(
             overlap = _overlap(model, piece, nxt, specs[kept[n]].r, tcp_t)
             tool_blend.append(piece.linear and nxt.linear)
             t0 = piece.end - overlap
+            if overlap > 0.0:
+                zone = _zone_knots(model, piece, nxt, t0, tcp_t)
+                if zone is not None:
+                    zones[n + 1] = zone
     return SequenceMotion(
         model=model, q_start=q0, pieces=pieces, tool_blend=tool_blend, tcp=tcp_t,
-        warnings=warnings, warning_codes=codes,
+        warnings=warnings, warning_codes=codes, zones=zones,
     )  # fmt: skip
 
 

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from rtde_emu.controller.controller import Controller
+from rtde_emu.physics import blend
 from rtde_emu.physics.blend import MoveSpec, plan_sequence
 from rtde_emu.physics.mujoco_plant import MujocoPlant
 from rtde_emu.state import TICK_S, MessageKind, RuntimeState
@@ -332,3 +333,48 @@ def test_a_plan_gives_way_to_a_tick_in_progress_unless_that_tick_waits_for_it() 
         pacing.checkpoint()  # on a thread that plans nothing: nothing to wait for
     finally:
         worker.shutdown(wait=True)
+
+
+def test_a_blends_knots_are_made_off_the_tick_once_its_segment_is_attached(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # the knots of a tool-space blend zone (physics/blend.py) are the planner's work, asked
+    # for by the tick that attaches the segment; the zone's ticks solve it exactly until the
+    # knots are there, then not at all, and the program runs as ever
+    planner = HeldPlanner()
+    c = _controller(planner)
+    c.load_script(BLENDED)
+    ticking, in_tick = [False], [0]
+    real = blend.ik_nearest
+
+    def counted(*args: Any, **kwargs: Any) -> Any:
+        in_tick[0] += ticking[0]
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(blend, "ik_nearest", counted)
+
+    def ticks(n: int, *, plans: bool) -> int:
+        """``n`` ticks, the plans asked for run at once when ``plans``; the tick's own IK
+        solves of the blend."""
+        before = in_tick[0]
+        for _ in range(n):
+            if plans:
+                planner.run()
+            ticking[0] = True
+            c.tick()
+            ticking[0] = False
+        return in_tick[0] - before
+
+    while not c.arm.pending_zones:  # the second move attached: its zone's knots asked for
+        assert ticks(1, plans=True) == 0
+    assert ticks(40, plans=False) > 15  # into its zone: solved tick by tick meanwhile
+    planner.run()  # the knots come
+    assert ticks(20, plans=False) == 0  # the rest of the zone takes them
+    assert not c.arm.pending_zones
+    for _ in range(1000):
+        ticks(1, plans=True)
+        if c.snapshot().runtime_state is RuntimeState.STOPPED:
+            break
+    assert [m.text for m in c.drain_messages(0) if m.kind is MessageKind.TEXT] == [
+        "corner 1", "corner 2", "back",
+    ]  # fmt: skip

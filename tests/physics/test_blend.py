@@ -7,9 +7,11 @@ import math
 import numpy as np
 import pytest
 
+from rtde_emu.physics import blend
+from rtde_emu.physics import kinematics as kin
 from rtde_emu.physics.blend import BLEND_SKIPPED, MoveSpec, plan_sequence
 from rtde_emu.physics.kinematics import fk_flange, fk_tcp
-from rtde_emu.physics.robots import UR3E
+from rtde_emu.physics.robots import MODELS, UR3E
 from rtde_emu.physics.trajectory import Motion, MotionError
 
 DT = 0.002
@@ -250,3 +252,111 @@ def test_a_blends_overlap_uses_the_ramps_of_each_moves_own_joint_and_tool_speeds
             assert _ramps(piece) == sampled(piece.motion), (key, spec)
             checked += 1
     assert checked >= 20
+
+
+# --- a tool-space blend between its knots (physics/blend.py, "Knots in time") ---------------
+
+KNOT_HOME = np.array([0.3, -1.4, 1.6, -1.8, -1.57, 0.2])
+KNOT_TCP = (0.01, 0.02, 0.15, 0.0, 0.0, 0.3)
+
+
+def _corners(arm: str, kind: str) -> list[MoveSpec]:
+    """Two blended moves turning a corner (r = 2 cm, turning the tool too), then a stop."""
+    model = MODELS[arm]
+    start = kin.pose_to_matrix(kin.fk_tcp(model, KNOT_HOME, KNOT_TCP))
+    out = []
+    for dp, dw in (((0.06, 0.0, 0.02), 0.1), ((0.06, 0.06, 0.02), 0.2), ((0.0, 0.06, 0.0), 0.0)):
+        goal = start.copy()
+        goal[:3, 3] += dp
+        goal[:3, :3] = kin.rotvec_to_matrix((dw, 0.0, 0.0)) @ goal[:3, :3]
+        out.append(
+            MoveSpec(
+                kind=kind,
+                target=tuple(kin.matrix_to_pose(goal)),
+                is_pose=True,
+                a=1.2,
+                v=0.25,
+                r=0.02 if len(out) < 2 else 0.0,
+            )  # fmt: skip
+        )
+    return out
+
+
+def _blend_ik_calls(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """Count the blend's own IK solves (``blend.ik_nearest``: the exact tick-by-tick solve of a
+    tool-space blend zone, and the making of its knots) from now on."""
+    count = [0]
+    real = blend.ik_nearest
+
+    def counted(*args: object, **kwargs: object) -> object:
+        count[0] += 1
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(blend, "ik_nearest", counted)
+    return count
+
+
+@pytest.mark.parametrize("arm", ["ur3e", "ur10", "ur20"])
+@pytest.mark.parametrize("kind", ["movel", "movep"])
+def test_a_tool_space_blend_takes_its_setpoints_from_knots_within_the_exact_ik(
+    arm: str, kind: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    model, moves = MODELS[arm], _corners(arm, kind)
+    with monkeypatch.context() as m:
+        m.setattr(blend, "ZONE_KNOTS", False)
+        reference = plan_sequence(model, KNOT_HOME, moves, tcp=KNOT_TCP)
+        solved = _blend_ik_calls(m)
+        exact = run(reference)  # every tick of a zone: the IK of the summed pose
+    assert solved[0] > 100  # two zones of about 60 ticks each
+    seq = plan_sequence(model, KNOT_HOME, moves, tcp=KNOT_TCP)  # the zones' knots made here
+    solved = _blend_ik_calls(monkeypatch)
+    got = run(seq)
+    assert solved[0] == 0  # no tick of a zone solved an IK
+    assert len(got) == len(exact)
+    dq = max(float(np.max(np.abs(a[0] - b[0]))) for a, b in zip(got, exact, strict=True))
+    dqd = max(float(np.max(np.abs(a[1] - b[1]))) for a, b in zip(got, exact, strict=True))
+    assert dq < 2e-8  # rad: a few nanometres at the tool
+    assert dqd < 1e-5  # rad/s
+    assert np.array_equal(got[-1][0], exact[-1][0])  # the same goal
+
+
+@pytest.mark.parametrize("late", [0.0, 0.02], ids=["on time", "late"])
+def test_an_appended_segment_takes_the_knots_made_once_it_is_attached(
+    late: float, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # as the controller appends a blended move: attached on time (its blend starts where
+    # planned) or late (10 ticks into the zone: the blend starts then, on another path); the
+    # ticks solve the zone until its knots are there, then take them, for the actual start
+    moves = _corners("ur3e", "movel")
+
+    def appended() -> tuple[list[tuple[np.ndarray, np.ndarray, np.ndarray]], list[int]]:
+        seq = plan_sequence(UR3E, KNOT_HOME, moves[:1], tcp=KNOT_TCP)
+        seq.last_r = moves[0].r
+        planned = seq.plan_next(moves[1])
+        out = []
+        while seq.elapsed < seq.blend_entry_time(0, moves[0].r) - 0.02 + late:
+            out.append(seq.step(DT))
+        index = seq.attach(planned)
+        solved = _blend_ik_calls(monkeypatch)
+        t0 = seq.segment_start_times[index]  # where its blend starts
+        while seq.elapsed < t0 + 5 * DT - 1e-9:  # 5 ticks into it: its knots being made
+            out.append(seq.step(DT))
+        before = solved[0]
+        make = seq.zone_plan(index)
+        zone = make() if make is not None else None
+        after = solved[0]
+        seq.add_zone(index, zone)
+        out += run(seq)
+        return out, [before, after - before, solved[0] - after]
+
+    with monkeypatch.context() as m:
+        m.setattr(blend, "ZONE_KNOTS", False)
+        exact, _ = appended()
+    got, (before, making, after) = appended()
+    assert 5 <= before <= 6  # the zone's ticks before the knots: the exact solve
+    assert making > 20  # the knots of the zone's ~90 ticks
+    assert after == 0  # then none
+    assert len(got) == len(exact)
+    assert all(np.array_equal(a[0], b[0]) for a, b in zip(got[:5], exact[:5], strict=True))
+    dq = max(float(np.max(np.abs(a[0] - b[0]))) for a, b in zip(got, exact, strict=True))
+    assert dq < 2e-8

@@ -14,7 +14,7 @@ parameter, computed by Ruckig; the controller drives the result tick by tick thr
   it runs, and UR's controller texts the errors end with (C150, C191A2, C204A7).
 * ``planned``: the motions planned as a whole, stepped tick by tick: :class:`JointMotion`
   (movej / stopj: the straight joint-space line, or a 6-DOF Ruckig trajectory) and
-  :class:`LinearMotion` (movel / movep / stopl: the TCP pose along the path, IK every tick).
+  :class:`LinearMotion` (movel / movep / stopl: the TCP pose along the path, IK at knots along it).
 * ``planners``: planning them: UR's trapezoids within the joint limits, the straight TCP line
   and the slerp of the orientation, a tool-space path too fast for the joints slowed until it
   fits, the stops from a bare joint state.

@@ -245,8 +245,8 @@ class LinearMotion(_PlannedMotion):
             self._k2_r0 = k @ self._k_r0
         self._pose_template = np.eye(4)
         self._twist_unit = np.concatenate([dp, dw]) / length if length > 0.0 else np.zeros(6)
-        self._span: _Span | None = None  # the knots around the setpoint (module docstring)
-        self._ahead: collections.deque[_Span] = collections.deque()  # the spans after it
+        self._span: HermiteSpan | None = None  # the knots around the setpoint (docstring)
+        self._ahead: collections.deque[HermiteSpan] = collections.deque()  # the spans after it
         self._draft: _Draft | None = None  # the next span being made, a knot a tick
         self._s = 0.0  # path parameter of the last setpoint
         self._exact_until = 0.0  # the ticks solve one by one up to here
@@ -404,7 +404,7 @@ class LinearMotion(_PlannedMotion):
                 return
             d.knot_b = knot_b
             return
-        span = _Span(d.s_a, s_b, d.q_a, d.dq_a, *d.knot_b)
+        span = HermiteSpan(d.s_a, s_b, d.q_a, d.dq_a, *d.knot_b)
         s_m = 0.5 * (d.s_a + s_b)
         middle = self._knot(s_m, d.q_a)
         worst = math.inf
@@ -515,9 +515,11 @@ class _Draft:
         self.halvings = 0
 
 
-class _Span:
+class HermiteSpan:
     """The cubic Hermite curve ``q(s)`` between two knots of a path: each knot's joints and
-    ``dq/ds``, as ``q = c0 + u (c1 + u (c2 + u c3))`` with ``u = (s - s_a) / (s_b - s_a)``."""
+    ``dq/ds``, as ``q = c0 + u (c1 + u (c2 + u c3))`` with ``u = (s - s_a) / (s_b - s_a)``.
+    A blend zone's knots (physics/blend.py) use it in time: ``s`` is then the sequence's time
+    and ``dq/ds`` the joint speeds."""
 
     __slots__ = ("_rows", "dq_b", "q_b", "s_a", "s_b")
 
@@ -545,4 +547,4 @@ class _Span:
         return np.array(q), np.array(dq)
 
 
-__all__ = ["JointMotion", "LinearMotion"]
+__all__ = ["HermiteSpan", "JointMotion", "LinearMotion"]
