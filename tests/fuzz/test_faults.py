@@ -23,7 +23,9 @@ import pytest
 from rtde_emu.controller.controller import Controller
 from rtde_emu.physics.kinematic_plant import KinematicPlant
 from rtde_emu.protocol import primary
+from rtde_emu.script.evaluator import SLICE_INSTRUCTIONS
 from rtde_emu.server.limits import PORT_LIMITS
+from rtde_emu.state import RuntimeState
 from tests.fuzz.harness import Emulator, read_rtde
 from tests.fuzz.inputs import _wait_delivered
 from tests.support.primary import PrimaryListener
@@ -288,15 +290,24 @@ def test_a_loop_without_sync_ends_in_runtime_too_much_behind_and_a_protective_st
 
 
 def test_a_loop_without_sync_never_holds_one_tick_long() -> None:
+    # a program that never waits runs its slice of each tick (SLICE_INSTRUCTIONS statements)
+    # and is suspended there, tick after tick, still running: no tick runs more of it. Counted
+    # in the program's own iterations, not in wall time (the suite has no timing assertion;
+    # bench/ measures the tick)
     c = Controller(KinematicPlant())
     c.run_for(0.02)
-    c.load_script("def spin():\n  i = 0\n  while True:\n    i = i + 1\n  end\nend\n")
-    worst = 0.0
+    c.load_script(
+        "def spin():\n  i = 0\n  while True:\n    i = i + 1\n"
+        "    write_output_integer_register(0, i)\n  end\nend\n"
+    )
+    counts = []
     for _ in range(20):
-        t = time.perf_counter()
-        c.tick()
-        worst = max(worst, time.perf_counter() - t)
-    assert worst < 0.02, f"one tick took {worst * 1e3:.0f} ms"
+        s = c.tick()
+        counts.append(c.registers.read_output_int(0))
+        assert s.runtime_state is RuntimeState.PLAYING
+    steps = [b - a for a, b in zip([0, *counts], counts, strict=False)]
+    # three statements an iteration (the loop's test, the sum, the write)
+    assert all(0 < n <= -(-SLICE_INSTRUCTIONS // 3) for n in steps), steps
 
 
 # ------------------------------------------------------------------------------ shutdown
