@@ -13,6 +13,7 @@ from rtde_emu.physics.blend import BLEND_SKIPPED, MoveSpec, plan_sequence
 from rtde_emu.physics.kinematics import fk_flange, fk_tcp
 from rtde_emu.physics.robots import MODELS, UR3E
 from rtde_emu.physics.trajectory import Motion, MotionError
+from tests.support.counting import count_calls
 
 DT = 0.002
 HOME = np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
@@ -285,15 +286,7 @@ def _corners(arm: str, kind: str) -> list[MoveSpec]:
 def _blend_ik_calls(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     """Count the blend's own IK solves (``blend.ik_nearest``: the exact tick-by-tick solve of a
     tool-space blend zone, and the making of its knots) from now on."""
-    count = [0]
-    real = blend.ik_nearest
-
-    def counted(*args: object, **kwargs: object) -> object:
-        count[0] += 1
-        return real(*args, **kwargs)  # type: ignore[arg-type]
-
-    monkeypatch.setattr(blend, "ik_nearest", counted)
-    return count
+    return count_calls(monkeypatch, blend, "ik_nearest")
 
 
 @pytest.mark.parametrize("arm", ["ur3e", "ur10", "ur20"])

@@ -10,6 +10,7 @@ import pytest
 from rtde_emu.physics import kinematics as kin
 from rtde_emu.physics.robots import MODELS
 from rtde_emu.physics.trajectory import plan_movel, planned
+from tests.support.counting import count_calls
 
 ARMS = ["ur3e", "ur5e", "ur10", "ur16e", "ur20"]
 HOME = np.array([0.3, -1.4, 1.6, -1.8, -1.57, 0.2])
@@ -35,15 +36,7 @@ def exact(motion: planned.LinearMotion, arm: str, q_near: np.ndarray) -> np.ndar
 def count_ik_solves(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     """Count the motions' own IK solves (``planned.ik_nearest``) from now on, in the list's
     one item (``exact`` above solves through the kinematics module: not counted)."""
-    count = [0]
-    real = planned.ik_nearest
-
-    def counted(*args: object, **kwargs: object) -> object:
-        count[0] += 1
-        return real(*args, **kwargs)  # type: ignore[arg-type]
-
-    monkeypatch.setattr(planned, "ik_nearest", counted)
-    return count
+    return count_calls(monkeypatch, planned, "ik_nearest")
 
 
 @pytest.mark.parametrize("arm", ARMS)
