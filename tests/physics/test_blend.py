@@ -12,7 +12,7 @@ from rtde_emu.physics import kinematics as kin
 from rtde_emu.physics.blend import BLEND_SKIPPED, MoveSpec, plan_sequence
 from rtde_emu.physics.kinematics import fk_flange, fk_tcp
 from rtde_emu.physics.robots import MODELS, UR3E
-from rtde_emu.physics.trajectory import Motion, MotionError
+from rtde_emu.physics.trajectory import Motion, MotionError, planned
 from tests.support.counting import count_calls
 
 DT = 0.002
@@ -297,14 +297,25 @@ def test_a_tool_space_blend_takes_its_setpoints_from_knots_within_the_exact_ik(
     model, moves = MODELS[arm], _corners(arm, kind)
     with monkeypatch.context() as m:
         m.setattr(blend, "ZONE_KNOTS", False)
+        m.setattr(planned, "KNOTS", False)
         reference = plan_sequence(model, KNOT_HOME, moves, tcp=KNOT_TCP)
         solved = _blend_ik_calls(m)
-        exact = run(reference)  # every tick of a zone: the IK of the summed pose
+        exact = run(reference)  # every tick: the exact IK (of the summed pose in a zone)
     assert solved[0] > 100  # two zones of about 60 ticks each
     seq = plan_sequence(model, KNOT_HOME, moves, tcp=KNOT_TCP)  # the zones' knots made here
+    starts, segments = seq.segment_start_times, seq.segments
+    ends = [t0 + m.duration for t0, m in zip(starts, segments, strict=True)]
     solved = _blend_ik_calls(monkeypatch)
-    got = run(seq)
+    own = count_calls(monkeypatch, planned, "ik_nearest")  # the segments' own solves
+    got, after_zone = [], []
+    while not seq.done:
+        before = own[0]
+        got.append(seq.step(DT))
+        if any(e + DT < seq.elapsed <= e + 2 * DT for e in ends[:-1]):  # past the zone's tail
+            after_zone.append(own[0] - before)
     assert solved[0] == 0  # no tick of a zone solved an IK
+    # the segment after a zone goes on along the spans its plan made (no exact solve)
+    assert after_zone == [0, 0]
     assert len(got) == len(exact)
     dq = max(float(np.max(np.abs(a[0] - b[0]))) for a, b in zip(got, exact, strict=True))
     dqd = max(float(np.max(np.abs(a[1] - b[1]))) for a, b in zip(got, exact, strict=True))

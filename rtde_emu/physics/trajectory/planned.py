@@ -24,10 +24,12 @@ width that held, twice that where the error left a wide margin (up to ``MAX_KNOT
 The spans are made with the plan (``check_path``: on the planner's thread when there is one,
 controller/planning.py), up to ``PRIME_SPANS`` of them; any later ones are made ahead by the
 ticks, one knot per tick at most (start, end, middle), so no tick pays for more than one IK
-beyond its own setpoint. A tick with no span made (after a blend's ``follow``, a move planned
-without ``check_path``) and a stretch where no span holds (a singularity, a branch change, a
-joint limit, an unreachable pose ahead) solve the exact IK tick by tick, with its errors at
-the tick where they happen. The last tick lands on the goal joints.
+beyond its own setpoint. A segment of a blended sequence keeps its spans through the blend
+(``follow``: the blend's setpoints come from elsewhere meanwhile) and goes on along them after
+it. A tick with no span made (a move planned without ``check_path``, beyond the spans made
+ahead) and a stretch where no span holds (a singularity, a branch change, a joint limit, an
+unreachable pose ahead) solve the exact IK tick by tick, with its errors at the tick where
+they happen. The last tick lands on the goal joints.
 tests/physics/test_knots.py holds every arm, in the ramps and at cruise, to 2e-8 rad of the
 exact IK (up to 1e-8 rad seen) and 1e-5 rad/s of the exact joint speeds (up to 3e-6 seen in
 blends); the TCP stays within a few nanometres of the path. A tick between knots costs a few
@@ -360,9 +362,12 @@ class LinearMotion(_PlannedMotion):
         self._q = np.asarray(q, dtype=np.float64).copy()
         self._qd = np.asarray(qd, dtype=np.float64).copy()
         self._s = self._seg.at(self._t)[0]
-        # q need not lie on this path: the next span starts from its IK
+        # q need not lie on this path meanwhile, but the spans made along it stay: once the
+        # blend is over the setpoint is on this path again (from the zone's end on the sum is
+        # this segment's own pose), so the next step takes the span around its s, the ones
+        # the plan made for the start included (a setpoint off them, or a jump, falls back to
+        # the exact solve, see _between_knots)
         self._span = self._draft = None
-        self._ahead.clear()
 
     def _knot(self, s: float, q_near: Vec) -> tuple[Vec, Vec] | None:
         """The exact joints at path parameter ``s`` (IK nearest ``q_near``) and ``dq/ds``."""
