@@ -256,7 +256,10 @@ class SpeedLinearMotion(_SpeedMotion):
     ) -> None:
         super().__init__(model, q, qd)
         self._tcp = tuple(float(x) for x in tcp)
-        self._twist: Vec = jacobian(model, self._q, self._tcp) @ self._qd
+        # from rest (a program's first speedl) the twist is zero: no Jacobian in that tick,
+        # which also starts the program and wakes the physics (bench/headroom.py, target 8)
+        moving = any(self._qd.tolist())
+        self._twist: Vec = jacobian(model, self._q, self._tcp) @ self._qd if moving else np.zeros(6)
         self._a_rot = 1.0
 
     def command(self, xd: FloatVec, a: float, t: float = 0.0, a_rot: float | None = None) -> None:
@@ -364,7 +367,9 @@ class ServoLinearMotion(_Streaming):
         super().__init__(model, q, qd)
         self._tcp = tuple(float(x) for x in tcp)
         self._tcp_m = pose_to_matrix(self._tcp)
-        self._speed = float(np.linalg.norm((jacobian(model, self._q, self._tcp) @ self._qd)[:3]))
+        moving = any(self._qd.tolist())  # from rest: no Jacobian (as SpeedLinearMotion)
+        j = jacobian(model, self._q, self._tcp) if moving else None
+        self._speed = float(np.linalg.norm((j @ self._qd)[:3])) if j is not None else 0.0
         self._goal = self._pose()
         self._v = 0.25
         self._a = 1.2
