@@ -39,8 +39,8 @@ on the planner's thread when there is one, controller/parts.py; in the call with
 the plan for a sequence planned at once): the exact IK and joint speeds at knots
 ``ZONE_SPAN_S`` apart (then as wide as the last span that held, or twice that where its error
 was far below the tolerances, up to ``ZONE_MAX_SPAN_S``), each span checked at its middle
-against the exact solve (``SPAN_Q_TOLERANCE`` for the joints, ``ZONE_QD_TOLERANCE`` for their
-speeds) and halved up to ``SPAN_HALVINGS`` times where it misses. From the tick they are
+against the exact solve (``planned.SPAN_Q_TOLERANCE`` for the joints, ``ZONE_QD_TOLERANCE`` for
+their speeds) and halved up to ``SPAN_HALVINGS`` times where it misses. From the tick they are
 there (:meth:`SequenceMotion.add_zone`) the zone's ticks take the cubic Hermite curve through
 them (``HermiteSpan``, as a linear move's knots along its path) instead of an IK and a 6x6
 solve each. The ticks before, the stretch beyond a span that could not be made (a
@@ -79,10 +79,10 @@ from rtde_emu.physics.trajectory.limits import jump_error, jumping_joint
 from rtde_emu.physics.trajectory.motion import TICK, Motion, MotionError, Setpoint, Vec
 from rtde_emu.physics.trajectory.planned import (
     SPAN_HALVINGS,
-    SPAN_Q_TOLERANCE,
     HermiteSpan,
     JointMotion,
     LinearMotion,
+    next_width,
 )
 from rtde_emu.physics.trajectory.planners import plan_movej, plan_movel, plan_stop, plan_stopl
 
@@ -99,7 +99,7 @@ BLEND_SKIPPED: dict[str, tuple[int, int, str]] = {
 
 _SPEED_SAMPLES = 400
 ZONE_KNOTS = True
-"""False: every tick of a tool-space blend solves the exact IK (bench/headroom.py's reference)."""
+"""False: every tick of a tool-space blend solves the exact IK (the tests' reference)."""
 ZONE_SPAN_S = 0.016
 """Sequence time between the first two knots of a blend zone [s] (8 ticks); later spans are as
 wide as the last one that held, or twice that (up to ``ZONE_MAX_SPAN_S``) where its error was far
@@ -493,12 +493,12 @@ class SequenceMotion:
 
 class _Zone:
     """A tool-space blend's knots (module docstring): contiguous spans of the sequence's time
-    from ``t0``, the time its later segment starts at when attached on time."""
+    from where its later segment starts."""
 
-    __slots__ = ("at", "spans", "t0")
+    __slots__ = ("at", "spans")
 
-    def __init__(self, t0: float, spans: list[HermiteSpan]) -> None:
-        self.t0, self.spans, self.at = t0, spans, 0
+    def __init__(self, spans: list[HermiteSpan]) -> None:
+        self.spans, self.at = spans, 0
 
     def setpoint(self, t: float) -> tuple[Vec, Vec] | None:
         """Joints and joint speeds at sequence time ``t`` from the span around it, or None
@@ -564,14 +564,10 @@ def _zone_knots(
         stop = t_end if t_a < t_end - 1e-12 else t_tail
         for _ in range(SPAN_HALVINGS + 1):
             t_b = min(t_a + width, stop)
-            end, middle = knot(t_b, q_a), knot(0.5 * (t_a + t_b), q_a)
-            if end is not None and middle is not None:
+            end = knot(t_b, q_a)
+            if end is not None:
                 span = HermiteSpan(t_a, t_b, q_a, qd_a, *end)
-                q_m, qd_m = span.at(0.5 * (t_a + t_b))
-                worst = max(
-                    float(np.max(np.abs(q_m - middle[0]))) / SPAN_Q_TOLERANCE,
-                    float(np.max(np.abs(qd_m - middle[1]))) / ZONE_QD_TOLERANCE,
-                )
+                worst = span.miss(knot(0.5 * (t_a + t_b), q_a), ZONE_QD_TOLERANCE)
                 if worst <= 1.0:
                     made = span
                     break
@@ -579,12 +575,9 @@ def _zone_knots(
         if made is None:
             break  # the ticks solve the rest of the zone
         spans.append(made)
-        # the error grows as the width to the fourth: the next one twice as wide where that
-        # would still hold with a margin
-        if worst < 1 / 32:
-            width = min(2.0 * width, ZONE_MAX_SPAN_S)
+        width = next_width(width, worst, ZONE_MAX_SPAN_S)
         t_a, q_a, qd_a = made.s_b, made.q_b, made.dq_b
-    return _Zone(t0, spans) if spans else None
+    return _Zone(spans) if spans else None
 
 
 def _plan_piece(model: RobotModel, q: Vec, spec: MoveSpec, tcp_t: tuple[float, ...]) -> _Piece:
@@ -683,10 +676,9 @@ def plan_sequence(
             overlap = _overlap(model, piece, nxt, specs[kept[n]].r, tcp_t)
             tool_blend.append(piece.linear and nxt.linear)
             t0 = piece.end - overlap
-            if overlap > 0.0:
-                zone = _zone_knots(model, piece, nxt, t0, tcp_t)
-                if zone is not None:
-                    zones[n + 1] = zone
+            zone = _zone_knots(model, piece, nxt, t0, tcp_t)
+            if zone is not None:
+                zones[n + 1] = zone
     return SequenceMotion(
         model=model, q_start=q0, pieces=pieces, tool_blend=tool_blend, tcp=tcp_t,
         warnings=warnings, warning_codes=codes, zones=zones,

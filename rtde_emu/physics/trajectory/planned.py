@@ -410,19 +410,9 @@ class LinearMotion(_PlannedMotion):
             d.knot_b = knot_b
             return
         span = HermiteSpan(d.s_a, s_b, d.q_a, d.dq_a, *d.knot_b)
-        s_m = 0.5 * (d.s_a + s_b)
-        middle = self._knot(s_m, d.q_a)
-        worst = math.inf
-        if middle is not None:
-            q_m, dq_m = span.at(s_m)
-            worst = max(
-                float(np.max(np.abs(q_m - middle[0]))) / SPAN_Q_TOLERANCE,
-                float(np.max(np.abs(dq_m - middle[1]))) / SPAN_DQ_TOLERANCE,
-            )
+        worst = span.miss(self._knot(0.5 * (d.s_a + s_b), d.q_a), SPAN_DQ_TOLERANCE)
         if worst <= 1.0:
-            # the error grows as the width to the fourth: the next one twice as wide where
-            # that would still hold with a margin
-            self._width = min(2.0 * d.width, MAX_KNOT_SPACING) if worst < 1 / 32 else d.width
+            self._width = next_width(d.width, worst, MAX_KNOT_SPACING)
             self._ahead.append(span)
             self._draft = None
         elif d.halvings < SPAN_HALVINGS:
@@ -551,5 +541,25 @@ class HermiteSpan:
         dq = [d1 + u * (d2 + u * d3) for _, _, _, _, d1, d2, d3 in rows]
         return np.array(q), np.array(dq)
 
+    def miss(self, middle: tuple[Vec, Vec] | None, dq_tolerance: float) -> float:
+        """How far the curve is off at its middle (where its error is largest) from ``middle``,
+        the exact joints and derivatives there, in tolerances: ``SPAN_Q_TOLERANCE`` for the
+        joints, ``dq_tolerance`` for the derivatives; above 1 it misses, and without an exact
+        solve there (None) it misses by infinity."""
+        if middle is None:
+            return math.inf
+        q_m, dq_m = self.at(0.5 * (self.s_a + self.s_b))
+        return max(
+            float(np.max(np.abs(q_m - middle[0]))) / SPAN_Q_TOLERANCE,
+            float(np.max(np.abs(dq_m - middle[1]))) / dq_tolerance,
+        )
 
-__all__ = ["HermiteSpan", "JointMotion", "LinearMotion"]
+
+def next_width(width: float, miss: float, widest: float) -> float:
+    """The width of the span after one of ``width`` that held with error ``miss`` (in
+    tolerances): the error grows as the width to the fourth, so twice as wide where that
+    would still hold with a margin, up to ``widest``."""
+    return min(2.0 * width, widest) if miss < 1 / 32 else width
+
+
+__all__ = ["HermiteSpan", "JointMotion", "LinearMotion", "next_width"]
