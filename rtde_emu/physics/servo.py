@@ -368,8 +368,8 @@ class ServoLinearMotion(_Streaming):
         self._tcp = tuple(float(x) for x in tcp)
         self._tcp_m = pose_to_matrix(self._tcp)
         moving = any(self._qd.tolist())  # from rest: no Jacobian (as SpeedLinearMotion)
-        j = jacobian(model, self._q, self._tcp) if moving else None
-        self._speed = float(np.linalg.norm((j @ self._qd)[:3])) if j is not None else 0.0
+        twist = jacobian(model, self._q, self._tcp) @ self._qd if moving else np.zeros(6)
+        self._speed = float(np.linalg.norm(twist[:3]))
         self._goal = self._pose()
         self._v = 0.25
         self._a = 1.2
