@@ -19,6 +19,7 @@ from rtde_emu.physics.blend import MoveSpec, plan_sequence
 from rtde_emu.physics.mujoco_plant import MujocoPlant
 from rtde_emu.state import TICK_S, MessageKind, RuntimeState
 from tests.support.controller import messages
+from tests.support.counting import count_calls
 from tests.support.polling import until
 
 MOVEL = (
@@ -344,26 +345,19 @@ def test_a_blends_knots_are_made_off_the_tick_once_its_segment_is_attached(
     planner = HeldPlanner()
     c = _controller(planner)
     c.load_script(BLENDED)
-    ticking, in_tick = [False], [0]
-    real = blend.ik_nearest
-
-    def counted(*args: Any, **kwargs: Any) -> Any:
-        in_tick[0] += ticking[0]
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(blend, "ik_nearest", counted)
+    solves = count_calls(monkeypatch, blend, "ik_nearest")
 
     def ticks(n: int, *, plans: bool) -> int:
-        """``n`` ticks, the plans asked for run at once when ``plans``; the tick's own IK
-        solves of the blend."""
-        before = in_tick[0]
+        """``n`` ticks, the plans asked for run at once when ``plans``; the ticks' own IK
+        solves of the blend (not the plans')."""
+        in_ticks = 0
         for _ in range(n):
             if plans:
                 planner.run()
-            ticking[0] = True
+            before = solves[0]
             c.tick()
-            ticking[0] = False
-        return in_tick[0] - before
+            in_ticks += solves[0] - before
+        return in_ticks
 
     while not c.arm.pending_zones:  # the second move attached: its zone's knots asked for
         assert ticks(1, plans=True) == 0

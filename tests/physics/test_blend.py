@@ -283,12 +283,6 @@ def _corners(arm: str, kind: str) -> list[MoveSpec]:
     return out
 
 
-def _blend_ik_calls(monkeypatch: pytest.MonkeyPatch) -> list[int]:
-    """Count the blend's own IK solves (``blend.ik_nearest``: the exact tick-by-tick solve of a
-    tool-space blend zone, and the making of its knots) from now on."""
-    return count_calls(monkeypatch, blend, "ik_nearest")
-
-
 @pytest.mark.parametrize("arm", ["ur3e", "ur10", "ur20"])
 @pytest.mark.parametrize("kind", ["movel", "movep"])
 def test_a_tool_space_blend_takes_its_setpoints_from_knots_within_the_exact_ik(
@@ -299,14 +293,16 @@ def test_a_tool_space_blend_takes_its_setpoints_from_knots_within_the_exact_ik(
         m.setattr(blend, "ZONE_KNOTS", False)
         m.setattr(planned, "KNOTS", False)
         reference = plan_sequence(model, KNOT_HOME, moves, tcp=KNOT_TCP)
-        solved = _blend_ik_calls(m)
+        solved = count_calls(m, blend, "ik_nearest")
         exact = run(reference)  # every tick: the exact IK (of the summed pose in a zone)
     assert solved[0] > 100  # two zones of about 60 ticks each
     seq = plan_sequence(model, KNOT_HOME, moves, tcp=KNOT_TCP)  # the zones' knots made here
     starts, segments = seq.segment_start_times, seq.segments
     ends = [t0 + m.duration for t0, m in zip(starts, segments, strict=True)]
-    solved = _blend_ik_calls(monkeypatch)
-    own = count_calls(monkeypatch, planned, "ik_nearest")  # the segments' own solves
+    solved = count_calls(monkeypatch, blend, "ik_nearest")
+    # the blend's own IK solves (a zone's exact solve, the making of its knots) and the
+    # segments' own
+    own = count_calls(monkeypatch, planned, "ik_nearest")
     got, after_zone = [], []
     while not seq.done:
         before = own[0]
@@ -341,7 +337,7 @@ def test_an_appended_segment_takes_the_knots_made_once_it_is_attached(
         while seq.elapsed < seq.blend_entry_time(0, moves[0].r) - 0.02 + late:
             out.append(seq.step(DT))
         index = seq.attach(planned)
-        solved = _blend_ik_calls(monkeypatch)
+        solved = count_calls(monkeypatch, blend, "ik_nearest")
         t0 = seq.segment_start_times[index]  # where its blend starts
         while seq.elapsed < t0 + 5 * DT - 1e-9:  # 5 ticks into it: its knots being made
             out.append(seq.step(DT))
