@@ -467,8 +467,9 @@ def first_frame_s(host: str, opened_at: float, limit_s: float = 30.0) -> float:
 def tick_costs(samples: int, rounds: int = 5) -> dict[str, float]:
     """Target 1, in this process: Controller.tick() at rest and during a movel (microseconds),
     and the movel tick of the reference in the same run: every tick solving the exact IK, the
-    resting cube never asleep (``planned.KNOTS`` and ``mujoco_plant.OBJECT_SLEEP`` off, the
-    tick before both). The two movel loops run side by side, ``rounds`` chunks each in turn."""
+    resting cube never asleep, two physics steps every tick (``planned.KNOTS``,
+    ``mujoco_plant.OBJECT_SLEEP`` and ``mujoco_plant.FREE_SPACE_STEP`` off, the tick before
+    all three). The two movel loops run side by side, ``rounds`` chunks each in turn."""
     from rtde_emu.app import build_controller, build_plant
     from rtde_emu.config import Config
     from rtde_emu.physics import mujoco_plant
@@ -489,14 +490,14 @@ def tick_costs(samples: int, rounds: int = 5) -> dict[str, float]:
     def measure(ctrl: Any, n: int, reference: bool = False) -> list[float]:
         out = []
         pc = time.perf_counter_ns
-        planned.KNOTS = not reference
+        planned.KNOTS = mujoco_plant.FREE_SPACE_STEP = not reference
         try:
             for _ in range(n):
                 t = pc()
                 ctrl.tick()
                 out.append((pc() - t) / 1e3)
         finally:
-            planned.KNOTS = True
+            planned.KNOTS = mujoco_plant.FREE_SPACE_STEP = True
         return out
 
     for ctrl in (c, ref):
@@ -811,8 +812,8 @@ def summary(res: dict[str, Any]) -> list[SummaryRow]:
     def tick(t: dict[str, float]) -> tuple[str, bool, str]:
         return (f"{t['movel_median']:.0f} / {t['movel_p99']:.0f} us",
                 t["movel_median"] <= 120 and t["movel_p99"] <= 300,
-                f"at rest {t['rest_median']:.0f} / {t['rest_p99']:.0f} us; exact IK every "
-                f"tick, cube awake {t['ref_median']:.0f} / {t['ref_p99']:.0f} us; mean "
+                f"at rest {t['rest_median']:.0f} / {t['rest_p99']:.0f} us; exact IK, cube awake, "
+                f"2 steps every tick {t['ref_median']:.0f} / {t['ref_p99']:.0f} us; mean "
                 f"{t['movel_mean'] / t['ref_mean']:.2f}x")  # fmt: skip
 
     def fleet(f: dict[str, Any]) -> tuple[str, bool, str]:
@@ -914,7 +915,7 @@ def main() -> None:
                 t["movel_median"] <= 120),
             Row("1", "tick during movel, p99", f"{t['movel_p99']:.0f} us", "<= 300 us",
                 t["movel_p99"] <= 300),
-            Row("1", "reference movel tick (exact IK every tick, cube awake), median / p99",
+            Row("1", "reference movel tick (exact IK, cube awake, 2 steps a tick), median / p99",
                 f"{t['ref_median']:.0f} / {t['ref_p99']:.0f} us", "-", None),
             Row("1", "movel tick, mean / the reference's mean",
                 f"{t['movel_mean']:.0f} / {t['ref_mean']:.0f} us = "

@@ -365,6 +365,7 @@ class ForceControl:
             # no command this cycle: back in position control, holding where the arm is
             self.torque_active = False
         if self.mode is not None:
+            c.plant.seek_contact()  # contact is the task: the plant steps it in full
             self._admittance(self.mode)
 
     def after_step(self) -> str | None:

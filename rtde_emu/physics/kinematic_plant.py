@@ -186,6 +186,9 @@ class KinematicPlant:
         self._qd_t = as_joint_vector(qd, "target qd")
         as_joint_vector(qdd, "target qdd")
 
+    def seek_contact(self) -> None:
+        """Nothing to do: this plant has no contacts and steps every tick the same way."""
+
     def set_gripper_target(self, width_m: float, speed_m_s: float, force_n: float) -> None:
         width, speed, force = float(width_m), float(speed_m_s), float(force_n)
         if not all(math.isfinite(v) for v in (width, speed, force)) or speed < 0 or force < 0:

@@ -26,6 +26,23 @@ better than 1e-8 rad, a 5 rad/s^2 acceleration phase to about 2e-5 rad. Contacts
 forward: pushing into the table saturates the motors at their torque limit, as on the real
 arm before its protective stop.
 
+*Free space: one physics step per tick.* A tick whose starting state touches nothing
+(``mj_step1`` found no contact), with the fingers still (at their set points, slower than
+``FREE_STEP_FINGER_SPEED``), no push, no torque drive and no task that seeks contact (force
+mode and freedrive call :meth:`seek_contact`) integrates the whole period in one step of
+``n_substeps * timestep``; any other tick takes its ``n_substeps`` steps. A moving arm in the
+default scene spends most ticks this way and each costs one step's collision, dynamics and
+control less (bench/headroom.py, target 1, against a reference stepping twice). The loop is
+then ``w h = 0.5`` at 500 Hz (the finger servos, ``w h = 2`` with their damping implicit, stay
+stable while unsaturated, hence the still-finger condition): steady motion still tracks to
+1e-10 rad and 1e-8 rad/s, a 5 rad/s^2 ramp to 4e-5 rad instead of 2e-5 (tests/physics/
+test_plant.py). What it costs at a contact: the contact is seen at the next tick's start, so
+a contact that begins in a one-step tick is up to one step deeper (0.25 m/s into the table:
+first penetration 0.5 mm instead of 0.2 mm, the stop's peak tool force 317 N instead of 218
+N, the protective stop one tick later); from then on every tick in contact takes full steps.
+A force-mode press takes full steps all along (its first touch stays at ~106 N, under the
+150 N tool force limit). ``FREE_SPACE_STEP = False`` turns this off.
+
 *Gripper.* Each finger is a MuJoCo position servo (``kp``, ``kv`` in hande.xml) whose force
 limit the plant sets to the requested grip force. The plant moves the servo set point towards
 the requested closure at half the requested opening speed per finger (the opening changes at
@@ -147,6 +164,12 @@ _BLOCKED_SPEED_M_S = 0.005  # a finger slower than this has stopped
 _BLOCKED_SHORT_M = 0.001  # ... and is this far short of its goal
 OBJECT_SLEEP = True
 """False: free objects never sleep in MuJoCo's islands (bench/headroom.py's reference)."""
+FREE_SPACE_STEP = True
+"""False: every tick takes its ``n_substeps`` physics steps, in free space too (module
+docstring; bench/headroom.py's reference)."""
+FREE_STEP_FINGER_SPEED = 1e-3
+"""m/s: a finger slower than this is still (one physics step per tick allowed; module
+docstring)."""
 SLEEP_SPEED = 1e-6
 """rad/s and m/s: every degree of freedom slower than this counts as at rest."""
 SLEEP_AFTER_TICKS = 25
@@ -304,6 +327,8 @@ class MujocoPlant(ToolSensing):
         self._fin_ff = tuple(
             kv / (kp_f * self._h) for kv, kp_f in zip(self._fin_kv, self._fin_kp, strict=True)
         )
+        self._one_step = False  # this tick may be one physics step in free space (_begin_tick)
+        self._seeking = False  # the coming tick seeks contact (seek_contact)
         self._a_ref: tuple[tuple[Vector, Vector, Vector], list[Vector]] | None = (
             None  # (setpoint, per step) memo
         )
@@ -455,6 +480,11 @@ class MujocoPlant(ToolSensing):
         self._asleep = False
         self._q_t, self._qd_t, self._qdd_t = q_t, qd_t, qdd_t
 
+    def seek_contact(self) -> None:
+        """The coming tick seeks contact: it takes its ``n_substeps`` physics steps even in free
+        space (module docstring)."""
+        self._seeking = True
+
     def set_push(self, wrench: JointValues | None) -> None:
         """Apply ``(Fx, Fy, Fz, Tx, Ty, Tz)`` (base frame, N and Nm) at the site ``tcp``; None
         takes it away. It stays until replaced (see the module docstring)."""
@@ -581,6 +611,17 @@ class MujocoPlant(ToolSensing):
             and abs(float(qpos[fq[0]]) - goal) < 0.5 * lead
             and abs(float(qpos[fq[1]]) - goal) < 0.5 * lead
         )
+        # one physics step allowed for this arm (step_arms decides with the contacts): the
+        # computed-torque loop, no push, no task seeking contact, fingers still at their set
+        # points (module docstring)
+        one_step = fingers_idle and tau_cmd is None and self._push is None and not self._seeking
+        if one_step:
+            fv, qvel = self._fv, d.qvel
+            one_step = (
+                abs(float(qvel[fv[0]])) < FREE_STEP_FINGER_SPEED
+                and abs(float(qvel[fv[1]])) < FREE_STEP_FINGER_SPEED
+            )
+        self._one_step = one_step
         mul_m = mujoco.mj_mulM
         tau_lo, tau_hi = self._tau_lo, self._tau_hi
 
@@ -607,6 +648,7 @@ class MujocoPlant(ToolSensing):
         return control
 
     def _end_tick(self) -> None:
+        self._seeking = False
         # the setpoint was for this tick only: hold it until a new one arrives
         if self._qd_t is not _ZERO6 or self._qdd_t is not _ZERO6:
             self._qd_t = _ZERO6
@@ -770,14 +812,30 @@ def step_arms(arms: Sequence[MujocoPlant]) -> None:
         return
     controls = [a._begin_tick() for a in arms]
     step1, step2 = mujoco.mj_step1, mujoco.mj_step2
+    k0 = 0
+    if n > 1 and FREE_SPACE_STEP and all(a._one_step for a in arms):
+        step1(m, d)  # the contacts of the tick's starting state (collision runs in step 1)
+        for control in controls:
+            control(0)
+        if d.ncon == 0:  # free space: the whole tick in one step (module docstring)
+            opt = m.opt
+            opt.timestep = n * h
+            try:
+                step2(m, d)
+            finally:
+                opt.timestep = h
+            k0 = n
+        else:
+            step2(m, d)
+            k0 = 1
     if len(controls) == 1:
         control = controls[0]
-        for k in range(n):
+        for k in range(k0, n):
             step1(m, d)
             control(k)
             step2(m, d)
     else:
-        for k in range(n):
+        for k in range(k0, n):
             step1(m, d)
             for control in controls:
                 control(k)

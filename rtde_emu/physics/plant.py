@@ -129,6 +129,11 @@ class Plant(Protocol):
         """Move the fingers towards opening ``width_m`` at ``speed_m_s``, force <= ``force_n``."""
         ...
 
+    def seek_contact(self) -> None:
+        """The coming tick belongs to a task that seeks contact (force mode, freedrive): a
+        plant that steps free space in fewer physics steps takes its full steps in it."""
+        ...
+
     def step_tick(self) -> None:
         """Advance exactly one controller period (``tick_s``)."""
         ...

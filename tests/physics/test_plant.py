@@ -4,9 +4,11 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
+from rtde_emu.physics import mujoco_plant as mujoco_plant_module
 from rtde_emu.physics.kinematic_plant import KinematicPlant
 from rtde_emu.physics.kinematics import fk_flange, matrix_to_rotvec
 from rtde_emu.physics.mujoco_plant import DEFAULT_SCENE, MujocoPlant
@@ -101,6 +103,80 @@ def test_joints_track_a_ramp_setpoint_closely(plant: Plant) -> None:
     assert steady_err < 1e-6  # the requirement is "well under 1e-3 rad"
     assert steady_vel_err < 1e-4
     assert plant.arm_collisions() == []
+
+
+def _ramp(
+    plant: MujocoPlant, accel: float, ticks: int = 350
+) -> tuple[float, float, float, list[int]]:
+    """A setpoint accelerating every joint at ``accel`` rad/s^2 to 1 rad/s, then steady (the
+    arm touches nothing on the way): the worst position error in the ramp (and 50 ticks
+    after), the worst position and speed error once steady, and the physics steps of each
+    tick. Before it the arm holds 0.2 s: the cube, put back by the reset, comes to rest."""
+    q0 = np.array([0.0, -1.3, 1.0, -1.3, -1.57, 0.0])
+    plant.reset(q0)
+    _hold(plant, q0, 100)
+    q, qd = q0.copy(), np.zeros(6)
+    ramp_ticks = round(1.0 / accel / TICK)
+    ramp_err, steady_err, speed_err, steps = 0.0, 0.0, 0.0, []
+    timer = plant.data.timer[mujoco.mjtTimer.mjTIMER_STEP]
+    for i in range(ticks):
+        qdd = np.full(6, accel) if i < ramp_ticks else ZERO
+        q = q + qd * TICK + 0.5 * qdd * TICK**2
+        qd = qd + qdd * TICK
+        before = int(timer.number)
+        plant.set_joint_target(q, qd, qdd)
+        plant.step_tick()
+        steps.append(int(timer.number) - before)
+        err = float(np.abs(plant.joint_positions() - q).max())
+        if i < ramp_ticks + 50:
+            ramp_err = max(ramp_err, err)
+        else:
+            steady_err = max(steady_err, err)
+            speed_err = max(speed_err, float(np.abs(plant.joint_velocities() - qd).max()))
+    return ramp_err, steady_err, speed_err, steps
+
+
+def test_a_free_space_tick_is_one_physics_step_and_tracks_as_the_docstring_states(
+    mujoco_plant: MujocoPlant, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    ramp_err, steady_err, speed_err, steps = _ramp(mujoco_plant, 5.0)
+    assert set(steps) == {1}  # touching nothing, fingers still: one step a tick
+    assert ramp_err < 5e-5  # 4e-5 rad in a 5 rad/s^2 ramp (mujoco_plant's docstring)
+    assert steady_err < 1e-9 and speed_err < 1e-7
+    monkeypatch.setattr(mujoco_plant_module, "FREE_SPACE_STEP", False)
+    ramp_2, steady_2, speed_2, steps_2 = _ramp(mujoco_plant, 5.0)
+    assert set(steps_2) == {2}
+    assert ramp_2 < 2.5e-5 < ramp_err  # two steps a tick: half the ramp's error
+    assert steady_2 < 1e-9 and speed_2 < 1e-7
+
+
+def test_moving_fingers_and_contacts_take_full_physics_steps(mujoco_plant: MujocoPlant) -> None:
+    plant = mujoco_plant
+    timer = plant.data.timer[mujoco.mjtTimer.mjTIMER_STEP]
+
+    def steps(ticks: int, q: JointValues = HOME) -> list[int]:
+        out = []
+        for _ in range(ticks):
+            before = int(timer.number)
+            plant.set_joint_target(q, ZERO, ZERO)
+            plant.step_tick()
+            out.append(int(timer.number) - before)
+        return out
+
+    plant.set_gripper_target(0.0, 0.05, 20.0)
+    assert set(steps(100)) == {2}  # the fingers close: full steps
+    plant.reset(HOME)
+    assert steps(1) == [1]  # fingers still, nothing touched
+    plant.reset(HOME)
+    plant.seek_contact()  # the same tick in force mode
+    assert steps(1) == [2]
+    plant.reset(HOME)
+    q_grasp, _ = _cube_poses()
+    plant.reset(q_grasp)
+    plant.set_gripper_target(0.0, 0.15, 100.0)
+    steps(400, q_grasp)  # closed on the cube: it is held, contacts every tick
+    assert plant.gripper().blocked
+    assert set(steps(50, q_grasp)) == {2}
 
 
 def test_joints_hold_the_last_setpoint_when_no_new_one_arrives(plant: Plant) -> None:
