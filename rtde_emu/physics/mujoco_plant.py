@@ -329,8 +329,8 @@ class MujocoPlant(ToolSensing):
         )
         self._one_step = False  # this tick may be one physics step in free space (_begin_tick)
         self._seeking = False  # the coming tick seeks contact (seek_contact)
-        self._a_ref: tuple[tuple[Vector, Vector, Vector], list[Vector]] | None = (
-            None  # (setpoint, per step) memo
+        self._a_ref: tuple[Vector, Vector, Vector, list[Vector | None]] | None = (
+            None  # (setpoint, reference per step as made) memo
         )
 
         self._q_t = np.zeros(6)
@@ -575,26 +575,15 @@ class MujocoPlant(ToolSensing):
         kp, kd = self._kp, self._kd
         fs = self._fin_set
         self._fin_before = (fs[0], fs[1])
-        # reference and its feed-forward for the start of each physics step of this tick, in
-        # floats (the same operations in the same order as numpy's, so the same bits); a held
-        # setpoint keeps its list from the tick before
-        setpoint = (self._q_t, self._qd_t, self._qdd_t)
+        # reference and its feed-forward for the start of each physics step of this tick, made
+        # when that step comes (a one-step tick needs only the first); a held setpoint keeps
+        # them from the tick before
+        q_t, qd_t, qdd_t = self._q_t, self._qd_t, self._qdd_t
         memo = self._a_ref
-        if memo is not None and all(a is b for a, b in zip(memo[0], setpoint, strict=True)):
-            a_ref = memo[1]
-        else:
-            q_l, qd_l, qdd_l = (v.tolist() for v in setpoint)
-            a_ref = []
-            for dt in self._substep_dt:
-                a_ref.append(
-                    np.array(
-                        [
-                            qdd + kp * (q + dt * (qd + 0.5 * dt * qdd)) + kd * (qd + dt * qdd)
-                            for q, qd, qdd in zip(q_l, qd_l, qdd_l, strict=True)
-                        ]
-                    )
-                )  # a = a_ref - kp q - kd qd
-            self._a_ref = (setpoint, a_ref)
+        if memo is None or memo[0] is not q_t or memo[1] is not qd_t or memo[2] is not qdd_t:
+            memo = self._a_ref = (q_t, qd_t, qdd_t, [None] * self.n_substeps)
+        a_ref = memo[3]
+        reference = self._reference
         qpos, ctrl = d.qpos, d.ctrl
         acc, macc = self._acc, self._macc
         q_arm, v_arm, ctrl_arm, acc_arm, macc_arm, bias_arm, passive_arm = self._arm_views
@@ -608,8 +597,8 @@ class MujocoPlant(ToolSensing):
         fingers_idle = (
             fs[0] == goal
             and fs[1] == goal
-            and abs(float(qpos[fq[0]]) - goal) < 0.5 * lead
-            and abs(float(qpos[fq[1]]) - goal) < 0.5 * lead
+            and abs(qpos.item(fq[0]) - goal) < 0.5 * lead
+            and abs(qpos.item(fq[1]) - goal) < 0.5 * lead
         )
         # one physics step allowed for this arm (step_arms decides with the contacts): the
         # computed-torque loop, no push, no task seeking contact, fingers still at their set
@@ -618,8 +607,8 @@ class MujocoPlant(ToolSensing):
         if one_step:
             fv, qvel = self._fv, d.qvel
             one_step = (
-                abs(float(qvel[fv[0]])) < FREE_STEP_FINGER_SPEED
-                and abs(float(qvel[fv[1]])) < FREE_STEP_FINGER_SPEED
+                abs(qvel.item(fv[0])) < FREE_STEP_FINGER_SPEED
+                and abs(qvel.item(fv[1])) < FREE_STEP_FINGER_SPEED
             )
         self._one_step = one_step
         mul_m = mujoco.mj_mulM
@@ -627,9 +616,12 @@ class MujocoPlant(ToolSensing):
 
         def control(k: int) -> None:
             if tau_cmd is None:
+                ref = a_ref[k]
+                if ref is None:
+                    ref = a_ref[k] = reference(q_t, qd_t, qdd_t, k)
                 np.multiply(q_arm, -kp, out=acc_arm)  # a = a_ref - kp q - kd qd
                 np.subtract(acc_arm, kd * v_arm, out=acc_arm)
-                np.add(acc_arm, a_ref[k], out=acc_arm)
+                np.add(acc_arm, ref, out=acc_arm)
                 mul_m(m, d, macc, acc)
                 np.add(macc_arm, bias_arm, out=ctrl_arm)  # tau = M a + bias - passive
                 np.subtract(ctrl_arm, passive_arm, out=ctrl_arm)
@@ -638,7 +630,7 @@ class MujocoPlant(ToolSensing):
                 np.clip(ctrl_arm, tau_lo, tau_hi, out=ctrl_arm)
             if not fingers_idle:
                 for i in (0, 1):
-                    q_f = float(qpos[fq[i]])
+                    q_f = qpos.item(fq[i])
                     old = fs[i]
                     new = old + min(max(goal - old, -step), step)
                     new = min(max(new, q_f - lead), q_f + lead)
@@ -646,6 +638,18 @@ class MujocoPlant(ToolSensing):
                     ctrl[fa[i]] = new + ff[i] * (new - old)  # set point + kv/kp * its velocity
 
         return control
+
+    def _reference(self, q_t: Vector, qd_t: Vector, qdd_t: Vector, k: int) -> Vector:
+        """``qdd_r + kp q_r + kd qd_r`` at the start of physics step ``k`` (module docstring:
+        ``a = a_ref - kp q - kd qd``), in floats: the same operations in the same order as
+        numpy's, so the same bits, at a fraction of the calls."""
+        kp, kd, dt = self._kp, self._kd, self._substep_dt[k]
+        return np.array(
+            [
+                qdd + kp * (q + dt * (qd + 0.5 * dt * qdd)) + kd * (qd + dt * qdd)
+                for q, qd, qdd in zip(q_t.tolist(), qd_t.tolist(), qdd_t.tolist(), strict=True)
+            ]
+        )
 
     def _end_tick(self) -> None:
         self._seeking = False
@@ -704,9 +708,10 @@ class MujocoPlant(ToolSensing):
 
     def _gripper_reading(self) -> GripperReading:
         d = self._d
-        q = [float(d.qpos[i]) for i in self._fq]
-        v = [float(d.qvel[i]) for i in self._fv]
-        f = [abs(float(d.actuator_force[i])) for i in self._fa]
+        qpos, qvel, force_a = d.qpos, d.qvel, d.actuator_force
+        q = [qpos.item(i) for i in self._fq]
+        v = [qvel.item(i) for i in self._fv]
+        f = [abs(force_a.item(i)) for i in self._fa]
         force, goal = self._force, self._fin_goal
         # the opening's rate, not each finger's: a held object swings both fingers together
         # when the arm accelerates, and the grip is no less firm for that
