@@ -104,9 +104,11 @@ torque command keeps the plant awake.
 their own masses.
 
 *Where the parts live.* This module holds :class:`MujocoPlant` (loading, commands, the tick and
-its control, the joint, gripper and collision readings) and :func:`step_arms`; the readings of
-the tool (site poses, the flange sensor's wrench, the tool's gravity and frames) are its base
-class :class:`~rtde_emu.physics.mujoco_sensing.ToolSensing` (physics/mujoco_sensing.py), and
+its control) and :func:`step_arms`. The joint, gripper, collision and body readings are its
+base class :class:`~rtde_emu.physics.mujoco_readings.PlantReadings`
+(physics/mujoco_readings.py), whose own base
+:class:`~rtde_emu.physics.mujoco_sensing.ToolSensing` (physics/mujoco_sensing.py) holds the
+readings of the tool (site poses, the flange sensor's wrench, the tool's gravity and frames);
 the look-ups in the compiled scene at load (names to indices, scene numerics, geom classes)
 are in physics/mujoco_lookup.py.
 """
@@ -116,15 +118,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import cast
 
 import mujoco
 import numpy as np
 
 from rtde_emu.physics.mujoco_lookup import (
-    _FINGER,
-    _OBJECT,
-    _ROBOT,
     _actuator_of,
     _classify_geoms,
     _custom_numeric,
@@ -135,13 +133,13 @@ from rtde_emu.physics.mujoco_lookup import (
     _substeps,
     _tool_geoms,
 )
-from rtde_emu.physics.mujoco_sensing import ToolSensing, Vector
+from rtde_emu.physics.mujoco_readings import PlantReadings
+from rtde_emu.physics.mujoco_sensing import Vector
 from rtde_emu.physics.plant import (
     ARM_JOINT_NAMES,
     FINGER_JOINT_NAMES,
     HANDE_FORCE_MIN_N,
     HANDE_STROKE_M,
-    GripperReading,
     JointValues,
     PhysicsError,
     as_joint_vector,
@@ -159,9 +157,6 @@ ARM_CONTACT_BIT = 2
 """contype of a lone arm's geoms: the world's geoms (1) touch it, its own do not (collide_as)."""
 _TRACKING_OMEGA = 250.0  # rad/s, bandwidth of the computed-torque error dynamics
 _FINGER_CLOSURE_MAX = HANDE_STROKE_M / 2.0
-_BLOCKED_FORCE_FRACTION = 0.9  # of the force limit
-_BLOCKED_SPEED_M_S = 0.005  # a finger slower than this has stopped
-_BLOCKED_SHORT_M = 0.001  # ... and is this far short of its goal
 OBJECT_SLEEP = True
 """False: free objects never sleep in MuJoCo's islands (bench/headroom.py's reference)."""
 FREE_SPACE_STEP = True
@@ -187,10 +182,8 @@ come to rest and ``actual_q`` would jitter at 1e-17 instead of standing still.""
 """Ticks at rest in a row (50 ms) before the plant stops stepping (see the module docstring)."""
 _WARNING_NAMES = tuple(mujoco.mjtWarning(i).name for i in range(int(mujoco.mjtWarning.mjNWARNING)))
 
-Vec6 = tuple[float, float, float, float, float, float]
 
-
-class MujocoPlant(ToolSensing):
+class MujocoPlant(PlantReadings):
     """A UR arm + Hand-E scene stepped by MuJoCo, one 2 ms controller tick at a time.
 
     Args:
@@ -673,107 +666,6 @@ class MujocoPlant(ToolSensing):
             self._quiet_ticks = 0
         self._hold_input = True
 
-    # ------------------------------------------------------------------ readings
-    def joint_state(self) -> tuple[Vec6, Vec6, Vec6]:
-        """Joint positions, speeds and motor torques as tuples (computed once per step)."""
-        hit = self._cache.get("joints")
-        if hit is not None and hit[0] == self._generation:
-            return hit[1]  # type: ignore[return-value]
-        d = self._d
-        value = (
-            tuple(d.qpos[self._aq].tolist()),
-            tuple(d.qvel[self._av].tolist()),
-            tuple(d.actuator_force[self._aa].tolist()),
-        )
-        self._cache["joints"] = (self._generation, value)
-        return value
-
-    def joint_positions(self) -> Vector:
-        return np.array(self._d.qpos[self._aq])
-
-    def joint_velocities(self) -> Vector:
-        return np.array(self._d.qvel[self._av])
-
-    def joint_torques(self) -> Vector:
-        """Motor torques of the last physics step, Nm (gravity compensation included)."""
-        return np.array(self._d.actuator_force[self._aa])
-
-    def gripper(self) -> GripperReading:
-        hit = self._cache.get("gripper")
-        if hit is not None and hit[0] == self._generation:
-            return hit[1]  # type: ignore[return-value]
-        reading = self._gripper_reading()
-        self._cache["gripper"] = (self._generation, reading)
-        return reading
-
-    def _gripper_reading(self) -> GripperReading:
-        d = self._d
-        qpos, qvel, force_a = d.qpos, d.qvel, d.actuator_force
-        q = [qpos.item(i) for i in self._fq]
-        v = [qvel.item(i) for i in self._fv]
-        f = [abs(force_a.item(i)) for i in self._fa]
-        force, goal = self._force, self._fin_goal
-        # the opening's rate, not each finger's: a held object swings both fingers together
-        # when the arm accelerates, and the grip is no less firm for that
-        blocked = (
-            force > 0.0
-            and abs(v[0] + v[1]) < _BLOCKED_SPEED_M_S
-            and any(
-                f[i] >= _BLOCKED_FORCE_FRACTION * force and abs(goal - q[i]) > _BLOCKED_SHORT_M
-                for i in (0, 1)
-            )
-        )
-        return GripperReading(
-            width_m=max(0.0, HANDE_STROKE_M - q[0] - q[1]),
-            velocity_m_s=-(v[0] + v[1]),
-            force_n=(f[0] + f[1]) / 2.0,
-            blocked=blocked,
-        )
-
-    def arm_collisions(self) -> list[tuple[str, str]]:
-        hit = self._cache.get("collisions")
-        if hit is not None and hit[0] == self._generation:
-            return list(cast("tuple[tuple[str, str], ...]", hit[1]))
-        pairs = self._arm_collisions()
-        self._cache["collisions"] = (self._generation, tuple(pairs))
-        return pairs
-
-    def _arm_collisions(self) -> list[tuple[str, str]]:
-        d = self._d
-        ncon = d.ncon
-        if ncon == 0:
-            return []
-        cls = self._geom_class
-        names = self._geom_body_name
-        pairs: set[tuple[str, str]] = set()
-        for g1, g2 in d.contact.geom[:ncon].tolist():
-            c1, c2 = cls[g1], cls[g2]
-            if c1 < _ROBOT and c2 < _ROBOT:
-                continue  # the robot is not involved
-            if (c1 == _FINGER and c2 == _OBJECT) or (c2 == _FINGER and c1 == _OBJECT):
-                continue  # grasping
-            a, b = names[g1], names[g2]
-            if c1 < _ROBOT or (c2 >= _ROBOT and b < a):
-                a, b = b, a
-            pairs.add((a, b))
-        return sorted(pairs)
-
-    def body_poses(self) -> dict[str, tuple[float, ...]]:
-        d = self._d
-        base = self._base_inverse()
-        out: dict[str, tuple[float, ...]] = {}
-        quat = np.zeros(4)
-        for name, adr in self._free_bodies:
-            t = np.eye(4)
-            t[:3, 3] = d.qpos[adr : adr + 3]
-            mat = np.zeros(9)
-            mujoco.mju_quat2Mat(mat, d.qpos[adr + 3 : adr + 7])
-            t[:3, :3] = mat.reshape(3, 3)
-            rel = base @ t
-            mujoco.mju_mat2Quat(quat, rel[:3, :3].reshape(-1))
-            out[name] = (*(float(v) for v in rel[:3, 3]), *(float(v) for v in quat))
-        return out
-
     def _apply_push(self) -> None:
         d, b = self._d, self._push_body
         push = self._push
@@ -781,19 +673,6 @@ class MujocoPlant(ToolSensing):
         lever = d.site_xpos[self._site_tcp] - d.xipos[b]
         d.xfrc_applied[b, :3] = push[:3]
         d.xfrc_applied[b, 3:] = push[3:] + np.cross(lever, push[:3])
-
-    def qpos_bytes(self) -> bytes:
-        """The whole simulation state ``qpos`` as float64 bytes (once per stepped tick)."""
-        hit = self._cache.get("qpos")
-        if hit is not None and hit[0] == self._generation:
-            return hit[1]  # type: ignore[return-value]
-        value: bytes = self._d.qpos.tobytes()
-        self._cache["qpos"] = (self._generation, value)
-        return value
-
-    def qpos_copy(self) -> Vector:
-        """A copy of the whole simulation state ``qpos`` (for rendering on another thread)."""
-        return np.array(self._d.qpos)
 
     # ------------------------------------------------------------------ internals
     def _check_warnings(self) -> None:

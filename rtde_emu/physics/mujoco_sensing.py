@@ -1,9 +1,11 @@
 """The MuJoCo plant's readings of its tool: poses in the base frame and the force sensing.
 
-:class:`ToolSensing` is the base class of :class:`rtde_emu.physics.mujoco_plant.MujocoPlant`
-and holds its readings of the tool (the bodies beyond the flange): the pose of a site
-(``tool0``, ``tcp``) in the base frame, the contact wrench the world exerts on the tool plus
-the push (:meth:`~ToolSensing.tcp_wrench`, what the flange sensor measures), the tool's mass,
+:class:`ToolSensing` is the base class of the MuJoCo plant (through
+:class:`rtde_emu.physics.mujoco_readings.PlantReadings`, its joint and gripper readings, to
+:class:`rtde_emu.physics.mujoco_plant.MujocoPlant`) and holds its readings of the tool (the
+bodies beyond the flange): the pose of a site (``tool0``, ``tcp``) in the base frame, the
+contact wrench the world exerts on the tool plus the push (:meth:`~ToolSensing.tcp_wrench`,
+what the flange sensor measures), the tool's mass,
 centre of mass and frames for the flange sensor's payload model
 (:meth:`~ToolSensing.tool_gravity`, :meth:`~ToolSensing.tool_gravity_floats`), and the
 flange's pose and Jacobian (:meth:`~ToolSensing.flange_frame`). The cached readings are
