@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -206,6 +207,20 @@ def _fault_cli(host: str, *args: str) -> tuple[int, str]:
     return proc.returncode, proc.stdout.decode().strip()
 
 
+def _longest_freeze(seen: list[tuple[float, float]]) -> tuple[float, float]:
+    """Of ``(wall time, RTDE timestamp)`` samples: the longest wall time one timestamp lasted
+    and, once it ended, how much newer the next timestamp was (0 while it lasts)."""
+    best, jump = 0.0, 0.0
+    start = 0
+    for i in range(1, len(seen)):
+        if seen[i][1] != seen[start][1]:
+            if seen[i - 1][0] - seen[start][0] > best:
+                best = seen[i - 1][0] - seen[start][0]
+                jump = seen[i][1] - seen[start][1]
+            start = i
+    return best, jump
+
+
 def _mode_data(m: p.PrimaryMessage) -> dict[str, object]:
     if not isinstance(m, p.RobotStateMessage):
         return {}
@@ -266,15 +281,35 @@ def test_injected_faults_reach_rtde_primary_and_dashboard_and_drop_connections(
         assert db.raw("robotmode") == b"Robotmode: RUNNING\n"  # the asking dashboard stays
         assert r.reconnect()
         assert until(lambda: r.getSafetyMode() == int(SafetyMode.NORMAL)), "data after reconnect"
-        # delayed RTDE stream: packages stop for the stall, then resume with fresh data
-        # the stall began before the CLI returned; the two reads lie well inside its 0.8 s
-        # (longer stalls end ur_rtde's receive connection)
-        assert _fault_cli(robot.host, "delay-rtde", "0.8") == (0, "Delaying RTDE stream for 0.8 s")
-        time.sleep(0.1)
-        frozen = r.getTimestamp()
-        time.sleep(0.2)
-        assert r.getTimestamp() == frozen  # nothing arrives during the stall
-        assert until(lambda: r.getTimestamp() > frozen + 0.5), "RTDE resumed after the stall"
+        # delayed RTDE stream: packages stop for the stall, then resume with fresh data (a
+        # stall longer than 0.8 s ends ur_rtde's receive connection). Judged from timestamps
+        # read every 5 ms from before the CLI starts to after the stall ends, so however long
+        # the CLI takes to start and exit on a loaded machine: some 0.5 s of wall time with
+        # the same timestamp, then one that is over 0.5 s newer (the robot's clock went on)
+        seen: list[tuple[float, float]] = []
+        stop = threading.Event()
+
+        def watch() -> None:
+            while not stop.is_set():
+                seen.append((time.monotonic(), r.getTimestamp()))
+                time.sleep(0.005)
+
+        watcher = threading.Thread(target=watch, daemon=True)
+        watcher.start()
+        try:
+            assert _fault_cli(robot.host, "delay-rtde", "0.8") == (
+                0,
+                "Delaying RTDE stream for 0.8 s",
+            )
+            assert until(lambda: _longest_freeze(seen)[0] >= 0.5 and seen[-1][1] > seen[0][1]), (
+                "the RTDE stream stalled and came back"
+            )
+        finally:
+            stop.set()
+            watcher.join(5.0)
+        frozen_s, jump_s = _longest_freeze(seen)
+        assert frozen_s >= 0.5, "nothing arrives during the stall"
+        assert jump_s > 0.5, "RTDE resumed after the stall with the robot's time gone on"
         assert db.raw("emu delay rtde 0") == b"Failed to execute: emu delay rtde 0\n"
     finally:
         r.disconnect()
