@@ -316,6 +316,16 @@ class MujocoPlant(PlantReadings):
             data.qpos[self._aq], data.qvel[av], data.ctrl[self._aa], self._acc[av],
             self._macc[av], data.qfrc_bias[av], data.qfrc_passive[av],
         )  # fmt: skip
+        # and what the readings take every tick: a view made once costs a third of an index
+        # into MjData's attribute each time (0.18 against 0.55 us on this machine)
+        self._state_views = (data.qpos, data.qvel, data.actuator_force, data.ctrl)
+        self._joint_views = (data.qpos[self._aq], data.qvel[av], data.actuator_force[self._aa])
+        roots = self._tool_roots
+        self._tool_views = (
+            data.subtree_com[roots[0]] if len(roots) == 1 else None,
+            data.site_xmat[self._site_tool0], data.site_xpos[self._site_tcp],
+            data.site_xpos[self._site_tool0], model.opt.gravity,
+        )  # fmt: skip
         # finger servos: set point velocity feed-forward kv / kp per step
         self._fin_ff = tuple(
             kv / (kp_f * self._h) for kv, kp_f in zip(self._fin_kv, self._fin_kp, strict=True)
@@ -577,7 +587,7 @@ class MujocoPlant(PlantReadings):
             memo = self._a_ref = (q_t, qd_t, qdd_t, [None] * self.n_substeps)
         a_ref = memo[3]
         reference = self._reference
-        qpos, ctrl = d.qpos, d.ctrl
+        qpos, qvel, _force, ctrl = self._state_views
         acc, macc = self._acc, self._macc
         q_arm, v_arm, ctrl_arm, acc_arm, macc_arm, bias_arm, passive_arm = self._arm_views
         # finger set points: rate-limited towards the goal, never far ahead of the finger
@@ -598,7 +608,7 @@ class MujocoPlant(PlantReadings):
         # points (module docstring)
         one_step = fingers_idle and tau_cmd is None and self._push is None and not self._seeking
         if one_step:
-            fv, qvel = self._fv, d.qvel
+            fv = self._fv
             one_step = (
                 abs(qvel.item(fv[0])) < FREE_STEP_FINGER_SPEED
                 and abs(qvel.item(fv[1])) < FREE_STEP_FINGER_SPEED
@@ -658,7 +668,7 @@ class MujocoPlant(PlantReadings):
             self._hold_input
             and self._push is None
             and (fs[0], fs[1]) == self._fin_before
-            and max(map(abs, self._d.qvel.tolist())) < SLEEP_SPEED
+            and max(map(abs, self._state_views[1].tolist())) < SLEEP_SPEED
         ):
             self._quiet_ticks += 1
             self._asleep = self._quiet_ticks >= SLEEP_AFTER_TICKS

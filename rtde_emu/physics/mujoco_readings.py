@@ -44,18 +44,16 @@ class PlantReadings(ToolSensing):
     _fin_goal: float
     _geom_class: list[int]
     _free_bodies: list[tuple[str, int]]
+    _state_views: tuple[Vector, Vector, Vector, Vector]  # qpos, qvel, actuator_force, ctrl
+    _joint_views: tuple[Vector, Vector, Vector]  # the arm's part of the first three
 
     def joint_state(self) -> tuple[Vec6, Vec6, Vec6]:
         """Joint positions, speeds and motor torques as tuples (computed once per step)."""
         hit = self._cache.get("joints")
         if hit is not None and hit[0] == self._generation:
             return hit[1]  # type: ignore[return-value]
-        d = self._d
-        value = (
-            tuple(d.qpos[self._aq].tolist()),
-            tuple(d.qvel[self._av].tolist()),
-            tuple(d.actuator_force[self._aa].tolist()),
-        )
+        q, qd, tau = self._joint_views
+        value = (tuple(q.tolist()), tuple(qd.tolist()), tuple(tau.tolist()))
         self._cache["joints"] = (self._generation, value)
         return value
 
@@ -78,8 +76,7 @@ class PlantReadings(ToolSensing):
         return reading
 
     def _gripper_reading(self) -> GripperReading:
-        d = self._d
-        qpos, qvel, force_a = d.qpos, d.qvel, d.actuator_force
+        qpos, qvel, force_a, _ctrl = self._state_views
         q = [qpos.item(i) for i in self._fq]
         v = [qvel.item(i) for i in self._fv]
         f = [abs(force_a.item(i)) for i in self._fa]

@@ -54,6 +54,9 @@ class ToolSensing:
     _base_is_world: bool
     _generation: int
     _cache: dict[str, tuple[int, object]]
+    # views made once: the one tool root's centre of mass (None: several roots), tool0's
+    # rotation, the tcp's and tool0's positions, the gravity vector
+    _tool_views: tuple[Vector | None, Vector, Vector, Vector, Vector]
 
     # ------------------------------------------------------------------ readings
     def flange_pose(self) -> Vector:
@@ -101,7 +104,7 @@ class ToolSensing:
             return self.to_base(out) if pushed else out
         # the tool's contacts: one mj_contactForce each, the rest in floats (a numpy call on
         # these few-row arrays costs more than the arithmetic; this runs every tick of a press)
-        tcx, tcy, tcz = d.site_xpos[self._site_tcp].tolist()
+        tcx, tcy, tcz = self._tool_views[2].tolist()
         frames = contact.frame[:ncon].tolist()  # per contact: normal, tangent 1, tangent 2
         points = contact.pos[:ncon].tolist()
         f = self._force6
@@ -175,19 +178,18 @@ class ToolSensing:
         if hit is not None and hit[0] == self._generation:
             return hit[1]  # type: ignore[return-value]
         if self._base_is_world:
-            d = self._d
+            root_com, rot_tool0, pos_tcp, pos_tool0, gravity = self._tool_views
             mass = self._tool_mass
             if mass <= 0.0:
                 com = [0.0, 0.0, 0.0]
-            elif len(self._tool_roots) == 1:
-                com = d.subtree_com[self._tool_roots[0]].tolist()
+            elif root_com is not None:
+                com = root_com.tolist()
             else:
-                com = (self._tool_weights @ d.subtree_com[self._tool_roots]).tolist()
-            r = d.site_xmat[self._site_tool0].tolist()
+                com = (self._tool_weights @ self._d.subtree_com[self._tool_roots]).tolist()
+            r = rot_tool0.tolist()
             rows = (r[0:3], r[3:6], r[6:9])
             value = (
-                mass, com, self._m.opt.gravity.tolist(), d.site_xpos[self._site_tcp].tolist(),
-                rows, d.site_xpos[self._site_tool0].tolist(),
+                mass, com, gravity.tolist(), pos_tcp.tolist(), rows, pos_tool0.tolist(),
             )  # fmt: skip
         else:
             mass, com_a, g_a, site_a, fl = self.tool_gravity()
