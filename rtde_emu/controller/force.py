@@ -57,13 +57,14 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from rtde_emu.controller.parts import RobotCore
 from rtde_emu.geometry import rotvec_of, rotvec_to_rows
 from rtde_emu.physics import kinematics as kin
-from rtde_emu.state import TICK_S
+from rtde_emu.state import TICK_S, Vec6
 
 __all__ = ["FORCE_LIMIT_N", "ForceControl"]
 
@@ -149,7 +150,8 @@ class ForceControl:
         self._as_at_boot()
         self._fk_memo: tuple[bytes, tuple[float, ...], np.ndarray] | None = None
         self._tcp_memo: tuple[tuple[float, ...], np.ndarray] | None = None
-        self._sensor_memo: tuple[object, tuple[object, ...], np.ndarray] | None = None
+        # (joints, inputs, the reading, its array once asked for)
+        self._sensor_memo: list[Any] | None = None
         self._push_until: int | None = None
         self._tool_bodies: frozenset[str] = (
             plant.tool_body_names() if hasattr(plant, "tool_body_names") else frozenset()
@@ -160,6 +162,7 @@ class ForceControl:
         self.damping = 0.005
         self.gain_scaling = 1.0
         self.zero = np.zeros(6)
+        self._zero_floats: Vec6 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         self._zeroed = False  # zero is not all zeros (a Python flag: checked every tick)
         self._torque: tuple[np.ndarray, bool] | None = None  # commanded for this tick
         self.torque_active = False
@@ -200,6 +203,15 @@ class ForceControl:
     # ------------------------------------------------------------------ the sensor
     def raw_wrench(self) -> np.ndarray:
         """The sensor's reading before ``zero_ftsensor`` (base frame, torques about the TCP)."""
+        floats = self.raw_wrench_floats()
+        memo = self._sensor_memo
+        assert memo is not None
+        if memo[3] is None:
+            memo[3] = np.array(floats)
+        return memo[3]
+
+    def raw_wrench_floats(self) -> Vec6:
+        """:meth:`raw_wrench` as six floats (what the tick itself reads, every tick)."""
         c = self._c
         plant = c.plant
         joints = plant.joint_state()
@@ -207,21 +219,20 @@ class ForceControl:
         inputs = (c.arm.tcp, c.arm.payload, c.arm.payload_cog)
         if memo is not None and memo[0] is joints and memo[1] == inputs:
             return memo[2]
-        w = np.array(plant.tcp_wrench(), dtype=float)
         if self._has_tool:
             # in floats: this runs every tick, and numpy's cross costs ~10 us a call here
+            fx, fy, fz, mx, my, mz = plant.tcp_wrench_floats()  # type: ignore[attr-defined]
             mass, com, (gx, gy, gz), (sx, sy, sz), (r0, r1, r2), o = plant.tool_gravity_floats()  # type: ignore[attr-defined]
             m_decl = float(c.arm.payload)
             frx, fry, frz = mass * gx, mass * gy, mass * gz  # the real tool's weight
             fdx, fdy, fdz = m_decl * gx, m_decl * gy, m_decl * gz  # the declared payload's
-            cx, cy, cz = (float(v) for v in c.arm.payload_cog)
-            tx, ty, tz = (float(v) for v in c.arm.tcp[:3])
+            cx, cy, cz = map(float, c.arm.payload_cog)
+            tx, ty, tz = map(float, c.arm.tcp[:3])
             # lever arms from the tool's site: the real centre of mass, the declared one
             ax, ay, az = com[0] - sx, com[1] - sy, com[2] - sz
             bx = r0[0] * cx + r0[1] * cy + r0[2] * cz + o[0] - sx
             by = r1[0] * cx + r1[1] * cy + r1[2] * cz + o[1] - sy
             bz = r2[0] * cx + r2[1] * cy + r2[2] * cz + o[2] - sz
-            fx, fy, fz, mx, my, mz = w.tolist()
             fx, fy, fz = fx + frx - fdx, fy + fry - fdy, fz + frz - fdz
             mx += (ay * frz - az * fry) - (by * fdz - bz * fdy)
             my += (az * frx - ax * frz) - (bz * fdx - bx * fdz)
@@ -233,8 +244,10 @@ class ForceControl:
             mx += uy * fz - uz * fy
             my += uz * fx - ux * fz
             mz += ux * fy - uy * fx
-            w = np.array((fx, fy, fz, mx, my, mz))
-        self._sensor_memo = (joints, inputs, w)
+        else:
+            fx, fy, fz, mx, my, mz = np.array(plant.tcp_wrench(), dtype=float).tolist()
+        w: Vec6 = (fx, fy, fz, mx, my, mz)
+        self._sensor_memo = [joints, inputs, w, None]  # the array form made when asked for
         return w
 
     def wrench(self) -> np.ndarray:
@@ -244,8 +257,17 @@ class ForceControl:
             return w - self.zero
         return w
 
+    def wrench_floats(self) -> Vec6:
+        """:meth:`wrench` as six floats (the snapshot and the force limit, every tick)."""
+        w = self.raw_wrench_floats()
+        if self._zeroed:
+            z0, z1, z2, z3, z4, z5 = self._zero_floats
+            return (w[0] - z0, w[1] - z1, w[2] - z2, w[3] - z3, w[4] - z4, w[5] - z5)
+        return w
+
     def zero_sensor(self) -> None:
         self.zero = np.array(self.raw_wrench())
+        self._zero_floats = self.raw_wrench_floats()
         self._zeroed = bool(self.zero.any())
 
     def external_joint_torques(self, base: np.ndarray) -> np.ndarray:
@@ -391,8 +413,8 @@ class ForceControl:
                     return f"Protective stop: joint {i} position limit in torque control"
         if not c.modes.can_move:
             return None
-        w = self.wrench()
-        f = math.sqrt(float(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]))
+        w = self.wrench_floats()
+        f = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
         if f > FORCE_LIMIT_N:
             return f"Protective stop: tool force limit exceeded ({f:.0f} N > {FORCE_LIMIT_N:.0f} N)"
         return None

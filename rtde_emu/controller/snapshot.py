@@ -193,8 +193,8 @@ def build_snapshot(
     plant = c.plant
     arm = c.arm
     q, qd, torques = plant.joint_state()
-    wrench = force.wrench()  # the flange sensor (controller/force.py)
-    wx, wy, wz = float(wrench[0]), float(wrench[1]), float(wrench[2])
+    wrench = force.wrench_floats()  # the flange sensor (controller/force.py)
+    wx, wy, wz = wrench[0], wrench[1], wrench[2]
     # after a reset (arm.jumped) the previous tick is no neighbour: no elbow speed across it
     if arm.jumped:
         prev = None
@@ -233,7 +233,7 @@ def build_snapshot(
         actual_qd=qd,
         actual_current_window=_CURRENT_WINDOW,
         joint_mode=joint_modes,
-        actual_TCP_force=(wx, wy, wz, float(wrench[3]), float(wrench[4]), float(wrench[5])),
+        actual_TCP_force=wrench,
         tcp_force_scalar=math.sqrt(wx * wx + wy * wy + wz * wz),
         tcp_offset=arm.tcp,
         robot_mode=modes.robot_mode,

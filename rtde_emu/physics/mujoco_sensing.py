@@ -24,12 +24,14 @@ from numpy.typing import NDArray
 
 from rtde_emu.physics.mujoco_lookup import _site
 
-__all__ = ["ToolGravity", "ToolSensing", "Vector"]
+__all__ = ["ToolGravity", "ToolSensing", "Vector", "Wrench"]
 
 Vector = NDArray[np.float64]
 Floats3 = list[float]
 # the flange sensor's inputs in floats (MujocoPlant.tool_gravity_floats)
 ToolGravity = tuple[float, Floats3, Floats3, Floats3, tuple[Floats3, Floats3, Floats3], Floats3]
+Wrench = tuple[float, float, float, float, float, float]
+_ZERO_WRENCH: Wrench = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 class ToolSensing:
@@ -87,6 +89,21 @@ class ToolSensing:
         wrench = self._tcp_wrench()
         self._cache["wrench"] = (self._generation, wrench.copy())
         return wrench
+
+    def tcp_wrench_floats(self) -> Wrench:
+        """:meth:`tcp_wrench` as six floats, for the flange sensor's model, which runs every
+        tick: no contact and no push (an arm in free space) is zero without a look at the
+        contacts."""
+        hit = self._cache.get("wrench_f")
+        if hit is not None and hit[0] == self._generation:
+            return hit[1]  # type: ignore[return-value]
+        if self._push is None and self._d.ncon == 0:
+            value: Wrench = _ZERO_WRENCH
+        else:
+            w0, w1, w2, w3, w4, w5 = self.tcp_wrench().tolist()
+            value = (w0, w1, w2, w3, w4, w5)
+        self._cache["wrench_f"] = (self._generation, value)
+        return value
 
     def _tcp_wrench(self) -> Vector:
         m, d = self._m, self._d
