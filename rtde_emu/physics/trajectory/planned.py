@@ -23,13 +23,14 @@ off by more than ``SPAN_Q_TOLERANCE`` (1e-8 rad, 10 nm at a metre from the joint
 width that held, twice that where the error left a wide margin (up to ``MAX_KNOT_SPACING``).
 The spans are made with the plan (``check_path``: on the planner's thread when there is one,
 controller/planning.py), up to ``PRIME_SPANS`` of them; any later ones are made ahead by the
-ticks, one knot per tick at most (start, end, middle), so no tick pays for more than one IK
-beyond its own setpoint. A segment of a blended sequence keeps its spans through the blend
-(``follow``: the blend's setpoints come from elsewhere meanwhile) and goes on along them after
-it. A tick with no span made (a move planned without ``check_path``, beyond the spans made
-ahead) and a stretch where no span holds (a singularity, a branch change, a joint limit, an
-unreachable pose ahead) solve the exact IK tick by tick, with its errors at the tick where
-they happen. The last tick lands on the goal joints.
+ticks, half a knot per tick at most: the end and middle knots' IK on one tick, their
+Jacobian solve on the next (the start knot, once a stretch, whole), so no tick pays for more
+than one IK or one Jacobian solve beyond its own setpoint. A segment of a blended sequence
+keeps its spans through the blend (``follow``: the blend's setpoints come from elsewhere
+meanwhile) and goes on along them after it. A tick with no span made (a move planned without
+``check_path``, beyond the spans made ahead) and a stretch where no span holds (a
+singularity, a branch change, a joint limit, an unreachable pose ahead) solve the exact IK
+tick by tick, with its errors at the tick where they happen. The last tick lands on the goal joints.
 tests/physics/test_knots.py holds every arm, in the ramps and at cruise, to 2e-8 rad of the
 exact IK (up to 1e-8 rad seen) and 1e-5 rad/s of the exact joint speeds (up to 3e-6 seen in
 blends); the TCP stays within a few nanometres of the path. A tick between knots costs a few
@@ -69,7 +70,7 @@ SPAN_HALVINGS = 4
 """Times a span that misses the tolerances is halved before the ticks solve it one by one."""
 PRIME_SPANS = 8
 """Spans a plan makes along its path (``LinearMotion.check_path``); beyond, the ticks make
-them, one knot a tick. Eight spans of a UR3e movel near home are 4 cm of path (5 mm each):
+them, half a knot a tick. Eight spans of a UR3e movel near home are 4 cm of path (5 mm each):
 its acceleration ramp at a = 1.2 m/s^2 to 0.25 m/s; they add 1.2 ms to a 1.9 ms plan, where
 all twenty of its 11 cm would add 3.6 ms to the time the arm holds before it moves."""
 
@@ -249,7 +250,7 @@ class LinearMotion(_PlannedMotion):
         self._twist_unit = np.concatenate([dp, dw]) / length if length > 0.0 else np.zeros(6)
         self._span: HermiteSpan | None = None  # the knots around the setpoint (docstring)
         self._ahead: collections.deque[HermiteSpan] = collections.deque()  # the spans after it
-        self._draft: _Draft | None = None  # the next span being made, a knot a tick
+        self._draft: _Draft | None = None  # the next span being made, half a knot a tick
         self._s = 0.0  # path parameter of the last setpoint
         self._exact_until = 0.0  # the ticks solve one by one up to here
         self._width = KNOT_SPACING  # of the last span that held
@@ -325,7 +326,7 @@ class LinearMotion(_PlannedMotion):
             return
         for _ in range(PRIME_SPANS * (2 * SPAN_HALVINGS + 3)):
             gave_up = self._exact_until
-            self._draft_step(PRIME_SPANS)  # a start, end or middle knot, or a halving
+            self._draft_step(PRIME_SPANS, halves=False)  # a start, end or middle knot, or a halving
             if self._exact_until != gave_up or (self._draft is None and not self._ahead):
                 return  # no span from here (or no start knot): the ticks solve it
             last = self._ahead[-1] if self._ahead else None
@@ -371,19 +372,27 @@ class LinearMotion(_PlannedMotion):
 
     def _knot(self, s: float, q_near: Vec) -> tuple[Vec, Vec] | None:
         """The exact joints at path parameter ``s`` (IK nearest ``q_near``) and ``dq/ds``."""
-        q = ik_nearest(self._model, self.pose_matrix(s), q_near, self._tcp)
-        if q is None:
-            return None
+        q = self._knot_q(s, q_near)
+        return None if q is None else self._knot_dq(s, q)
+
+    def _knot_q(self, s: float, q_near: Vec) -> Vec | None:
+        """A knot's first half: the exact joints at ``s`` (IK nearest ``q_near``)."""
+        return ik_nearest(self._model, self.pose_matrix(s), q_near, self._tcp)
+
+    def _knot_dq(self, s: float, q: Vec) -> tuple[Vec, Vec] | None:
+        """A knot's second half: ``dq/ds`` at the joints ``q`` of path parameter ``s``."""
         try:
             dq = np.linalg.solve(jacobian(self._model, q, self._tcp), self.unit_twist(s))
         except np.linalg.LinAlgError:
             return None
         return q, cast(Vec, dq)
 
-    def _draft_step(self, ahead: int = 1) -> None:
+    def _draft_step(self, ahead: int = 1, halves: bool = True) -> None:
         """One knot (at most) of the span after the last one made, while fewer than ``ahead``
         are made ahead of the current one (module docstring: the tick that needs a span finds
-        it made by the ticks before, or by the plan)."""
+        it made by the ticks before, or by the plan). With ``halves`` (a tick's share) the end
+        and middle knots come in two steps each, the IK and then the derivative, so that no
+        tick carries both; the plan (``_prime``) makes a whole knot a step."""
         if len(self._ahead) >= ahead or self._len == 0.0:
             return
         d = self._draft
@@ -404,13 +413,32 @@ class LinearMotion(_PlannedMotion):
                 return
         s_b = min(d.s_a + d.width, self._len)
         if d.knot_b is None:
-            if s_b - d.s_a < 1e-9 or (knot_b := self._knot(s_b, d.q_a)) is None:
+            if s_b - d.s_a < 1e-9:
+                self._give_up(d)
+                return
+            if d.q_half is None:
+                d.q_half = self._knot_q(s_b, d.q_a)
+                if d.q_half is None:
+                    self._give_up(d)
+                    return
+                if halves:
+                    return
+            knot_b = self._knot_dq(s_b, d.q_half)
+            d.q_half = None
+            if knot_b is None:
                 self._give_up(d)
                 return
             d.knot_b = knot_b
             return
+        s_m = 0.5 * (d.s_a + s_b)
+        if d.q_half is None:
+            d.q_half = self._knot_q(s_m, d.q_a)
+            if d.q_half is not None and halves:
+                return
+        middle = None if d.q_half is None else self._knot_dq(s_m, d.q_half)
+        d.q_half = None
         span = HermiteSpan(d.s_a, s_b, d.q_a, d.dq_a, *d.knot_b)
-        worst = span.miss(self._knot(0.5 * (d.s_a + s_b), d.q_a), SPAN_DQ_TOLERANCE)
+        worst = span.miss(middle, SPAN_DQ_TOLERANCE)
         if worst <= 1.0:
             self._width = next_width(d.width, worst, MAX_KNOT_SPACING)
             self._ahead.append(span)
@@ -502,11 +530,12 @@ class LinearMotion(_PlannedMotion):
 class _Draft:
     """A span being made: its start knot, its width, and its end knot once solved."""
 
-    __slots__ = ("dq_a", "halvings", "knot_b", "q_a", "s_a", "width")
+    __slots__ = ("dq_a", "halvings", "knot_b", "q_a", "q_half", "s_a", "width")
 
     def __init__(self, s_a: float, q_a: Vec, dq_a: Vec, width: float) -> None:
         self.s_a, self.q_a, self.dq_a, self.width = s_a, q_a, dq_a, width
         self.knot_b: tuple[Vec, Vec] | None = None
+        self.q_half: Vec | None = None  # the IK of the knot being made, its derivative to come
         self.halvings = 0
 
 
