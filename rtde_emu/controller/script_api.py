@@ -170,7 +170,7 @@ class ScriptApi:
             return self._blend("movej", target, is_pose, a, v, t, r)
         goal = self._ik(target) if is_pose else np.asarray(target, dtype=float)
         _check_vector(goal, "movej")
-        if not np.any(c.arm.target_qd):
+        if not any(c.arm.target_qd.tolist()):
             # from rest: planned off the tick as a movel is (controller/planning.py); a movej
             # that takes over a moving arm is planned here, from the speed it has now (the
             # arm must not hold still in between)
@@ -352,14 +352,14 @@ class ScriptApi:
 
     def stopj(self, a: float) -> MotionHandle:
         c = self._c
-        if c.arm.motion is None and not np.any(c.arm.target_qd):
+        if c.arm.motion is None and not any(c.arm.target_qd.tolist()):
             return DoneHandle()
         return self._start(plan_stop(c.arm.target_q, c.arm.target_qd, max(float(a), 1e-3)))
 
     def stopl(self, a: float) -> MotionHandle:
         c = self._c
         motion = c.arm.motion
-        if motion is None and not np.any(c.arm.target_qd):
+        if motion is None and not any(c.arm.target_qd.tolist()):
             return DoneHandle()
         acc = max(float(a), 1e-4)
         if isinstance(motion, LinearMotion | SpeedLinearMotion):
@@ -580,7 +580,7 @@ class ScriptApi:
         c = self._c
         return (
             c.arm.motion is None
-            and not np.any(c.arm.target_qd)
+            and not any(c.arm.target_qd.tolist())
             and float(np.max(np.abs(c.snapshot().actual_qd))) < 1e-3
         )
 
@@ -792,7 +792,12 @@ def _check_finite(values: Sequence[float], what: str) -> None:
 
 
 def _check_vector(v: np.ndarray, what: str) -> None:
-    if v.shape != (6,) or not np.all(np.isfinite(v)):
+    # in floats: this runs in the tick that issues a move, where numpy's reductions, cold,
+    # cost tens of microseconds each
+    if v.shape != (6,):
         raise RobotApiError(f"{what}: expected 6 finite numbers")
-    if what.startswith("move") and float(np.max(np.abs(v))) > 1e3 * math.pi:
+    values = v.tolist()
+    if not all(math.isfinite(x) for x in values):
+        raise RobotApiError(f"{what}: expected 6 finite numbers")
+    if what.startswith("move") and max(abs(x) for x in values) > 1e3 * math.pi:
         raise RobotApiError(f"{what}: value out of range")
