@@ -57,7 +57,6 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 
@@ -150,8 +149,7 @@ class ForceControl:
         self._as_at_boot()
         self._fk_memo: tuple[bytes, tuple[float, ...], np.ndarray] | None = None
         self._tcp_memo: tuple[tuple[float, ...], np.ndarray] | None = None
-        # (joints, inputs, the reading, its array once asked for)
-        self._sensor_memo: list[Any] | None = None
+        self._sensor_memo: tuple[object, tuple[object, ...], Vec6] | None = None
         self._push_until: int | None = None
         self._tool_bodies: frozenset[str] = (
             plant.tool_body_names() if hasattr(plant, "tool_body_names") else frozenset()
@@ -161,8 +159,7 @@ class ForceControl:
         self.mode: _Mode | None = None
         self.damping = 0.005
         self.gain_scaling = 1.0
-        self.zero = np.zeros(6)
-        self._zero_floats: Vec6 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        self._zero: Vec6 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # what zero_ftsensor took away
         self._zeroed = False  # zero is not all zeros (a Python flag: checked every tick)
         self._torque: tuple[np.ndarray, bool] | None = None  # commanded for this tick
         self.torque_active = False
@@ -201,17 +198,9 @@ class ForceControl:
         return float(mass), (float(cog[0]) + 0.0, float(cog[1]) + 0.0, float(cog[2]) + 0.0)
 
     # ------------------------------------------------------------------ the sensor
-    def raw_wrench(self) -> np.ndarray:
-        """The sensor's reading before ``zero_ftsensor`` (base frame, torques about the TCP)."""
-        floats = self.raw_wrench_floats()
-        memo = self._sensor_memo
-        assert memo is not None
-        if memo[3] is None:
-            memo[3] = np.array(floats)
-        return memo[3]
-
-    def raw_wrench_floats(self) -> Vec6:
-        """:meth:`raw_wrench` as six floats (what the tick itself reads, every tick)."""
+    def raw_wrench(self) -> Vec6:
+        """The sensor's reading before ``zero_ftsensor`` (base frame, torques about the TCP),
+        in floats: the snapshot and the force limit read it every tick."""
         c = self._c
         plant = c.plant
         joints = plant.joint_state()
@@ -247,28 +236,20 @@ class ForceControl:
         else:
             fx, fy, fz, mx, my, mz = np.array(plant.tcp_wrench(), dtype=float).tolist()
         w: Vec6 = (fx, fy, fz, mx, my, mz)
-        self._sensor_memo = [joints, inputs, w, None]  # the array form made when asked for
+        self._sensor_memo = (joints, inputs, w)
         return w
 
-    def wrench(self) -> np.ndarray:
+    def wrench(self) -> Vec6:
         """What ``actual_TCP_force`` reports: the sensor's reading after ``zero_ftsensor``."""
         w = self.raw_wrench()
         if self._zeroed:
-            return w - self.zero
-        return w
-
-    def wrench_floats(self) -> Vec6:
-        """:meth:`wrench` as six floats (the snapshot and the force limit, every tick)."""
-        w = self.raw_wrench_floats()
-        if self._zeroed:
-            z0, z1, z2, z3, z4, z5 = self._zero_floats
+            z0, z1, z2, z3, z4, z5 = self._zero
             return (w[0] - z0, w[1] - z1, w[2] - z2, w[3] - z3, w[4] - z4, w[5] - z5)
         return w
 
     def zero_sensor(self) -> None:
-        self.zero = np.array(self.raw_wrench())
-        self._zero_floats = self.raw_wrench_floats()
-        self._zeroed = bool(self.zero.any())
+        self._zero = self.raw_wrench()
+        self._zeroed = any(self._zero)
 
     def external_joint_torques(self, base: np.ndarray) -> np.ndarray:
         """``get_joint_torques()``: the contacts' joint torques (``base``) plus the push and
@@ -285,7 +266,7 @@ class ForceControl:
         _m, _com, _g, p_site, fl = plant.tool_gravity()  # type: ignore[attr-defined]
         p_user = fl[:3, :3] @ np.asarray(c.arm.tcp[:3], dtype=float) + fl[:3, 3]
         contacts[3:] += np.cross(p_site - p_user, contacts[:3])
-        return base + jac.T @ (self.raw_wrench() - contacts)
+        return base + jac.T @ (np.array(self.raw_wrench()) - contacts)
 
     # ------------------------------------------------------------------ commands (script)
     def force_mode(
@@ -413,7 +394,7 @@ class ForceControl:
                     return f"Protective stop: joint {i} position limit in torque control"
         if not c.modes.can_move:
             return None
-        w = self.wrench_floats()
+        w = self.wrench()
         f = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
         if f > FORCE_LIMIT_N:
             return f"Protective stop: tool force limit exceeded ({f:.0f} N > {FORCE_LIMIT_N:.0f} N)"
@@ -508,7 +489,7 @@ class ForceControl:
         t_a = t_a_np.tolist()
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = self._task_rotation(m, t_a_np).tolist()
         rt = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
-        w0, w1, w2, w3, w4, w5 = self.wrench().tolist()
+        w0, w1, w2, w3, w4, w5 = self.wrench()
         # the measurement in the task frame: rt.T @ force, rt.T @ torque
         meas = (
             r00 * w0 + r10 * w1 + r20 * w2,

@@ -555,7 +555,7 @@ class ScriptApi:
         return list(kin.fk_tcp(c.model, c.snapshot().actual_q))
 
     def get_tcp_force(self) -> list[float]:
-        return [float(x) for x in self._force.wrench()]
+        return list(self._force.wrench())
 
     def get_actual_joint_positions_history(self, steps: int) -> list[float]:
         if steps < 0 or steps >= HISTORY_CYCLES:

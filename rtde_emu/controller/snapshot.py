@@ -193,7 +193,7 @@ def build_snapshot(
     plant = c.plant
     arm = c.arm
     q, qd, torques = plant.joint_state()
-    wrench = force.wrench_floats()  # the flange sensor (controller/force.py)
+    wrench = force.wrench()  # the flange sensor (controller/force.py)
     wx, wy, wz = wrench[0], wrench[1], wrench[2]
     # after a reset (arm.jumped) the previous tick is no neighbour: no elbow speed across it
     if arm.jumped:
