@@ -319,7 +319,7 @@ class MujocoPlant(PlantReadings):
         # and what the readings take every tick: a view made once costs a third of an index
         # into MjData's attribute each time (0.18 against 0.55 us on this machine)
         self._state_views = (data.qpos, data.qvel, data.actuator_force, data.ctrl)
-        self._joint_views = (data.qpos[self._aq], data.qvel[av], data.actuator_force[self._aa])
+        self._joint_views = (*self._arm_views[:2], data.actuator_force[self._aa])
         roots = self._tool_roots
         self._tool_views = (
             data.subtree_com[roots[0]] if len(roots) == 1 else None,
