@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import collections
 import math
-from typing import cast
+from typing import Literal, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -413,30 +413,17 @@ class LinearMotion(_PlannedMotion):
                 return
         s_b = min(d.s_a + d.width, self._len)
         if d.knot_b is None:
-            if s_b - d.s_a < 1e-9:
-                self._give_up(d)
+            knot_b = None if s_b - d.s_a < 1e-9 else self._draft_knot(d, s_b, halves)
+            if knot_b is False:
                 return
-            if d.q_half is None:
-                d.q_half = self._knot_q(s_b, d.q_a)
-                if d.q_half is None:
-                    self._give_up(d)
-                    return
-                if halves:
-                    return
-            knot_b = self._knot_dq(s_b, d.q_half)
-            d.q_half = None
             if knot_b is None:
                 self._give_up(d)
                 return
             d.knot_b = knot_b
             return
-        s_m = 0.5 * (d.s_a + s_b)
-        if d.q_half is None:
-            d.q_half = self._knot_q(s_m, d.q_a)
-            if d.q_half is not None and halves:
-                return
-        middle = None if d.q_half is None else self._knot_dq(s_m, d.q_half)
-        d.q_half = None
+        middle = self._draft_knot(d, 0.5 * (d.s_a + s_b), halves)
+        if middle is False:
+            return
         span = HermiteSpan(d.s_a, s_b, d.q_a, d.dq_a, *d.knot_b)
         worst = span.miss(middle, SPAN_DQ_TOLERANCE)
         if worst <= 1.0:
@@ -449,6 +436,22 @@ class LinearMotion(_PlannedMotion):
             d.knot_b = None
         else:
             self._give_up(d)
+
+    def _draft_knot(
+        self, d: _Draft, s: float, halves: bool
+    ) -> tuple[Vec, Vec] | Literal[False] | None:
+        """The knot at ``s`` of the span ``d`` is making (IK nearest its start), or None: no
+        exact solve there. With ``halves``, False: its IK is made (``d.q_half``), its
+        derivative comes at the next step."""
+        if d.q_half is None:
+            d.q_half = self._knot_q(s, d.q_a)
+            if d.q_half is None:
+                return None
+            if halves:
+                return False
+        knot = self._knot_dq(s, d.q_half)
+        d.q_half = None
+        return knot
 
     def _give_up(self, d: _Draft) -> None:
         """No span from ``d``: the ticks solve one by one for a knot spacing beyond it."""
