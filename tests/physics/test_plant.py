@@ -17,6 +17,7 @@ from rtde_emu.physics.robots import UR3E
 
 HOME = np.array([0.0, -math.pi / 2, 0.0, -math.pi / 2, 0.0, 0.0])
 ZERO = np.zeros(6)
+ONE_RAD_S = np.ones(6)
 CUBE_XYZ = (0.0, -0.30, 0.015)  # the cube of models/scenes/default.xml
 TICK = 0.002
 
@@ -78,55 +79,33 @@ def _tool_down_at(x: float, y: float, tcp_z: float) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- joints
-def test_joints_track_a_ramp_setpoint_closely(plant: Plant) -> None:
-    assert isinstance(plant, Plant)
-    assert plant.tick_s == TICK
-    q0 = np.array([0.0, -1.3, 1.0, -1.3, -1.57, 0.0])
-    plant.reset(q0)
-    speed = np.array([1.0, 0.3, -0.4, 1.0, 0.8, 1.0])  # rad/s once up to speed
-    accel = speed / 0.2
-    q, qd = q0.copy(), np.zeros(6)
-    ramp_err, steady_err, steady_vel_err = 0.0, 0.0, 0.0
-    for i in range(500):
-        qdd = accel if i < 100 else ZERO
-        q = q + qd * TICK + 0.5 * qdd * TICK**2
-        qd = qd + qdd * TICK
-        plant.set_joint_target(q, qd, qdd)
-        plant.step_tick()
-        err = float(np.abs(plant.joint_positions() - q).max())
-        if i < 150:
-            ramp_err = max(ramp_err, err)
-        else:
-            steady_err = max(steady_err, err)
-            steady_vel_err = max(steady_vel_err, float(np.abs(plant.joint_velocities() - qd).max()))
-    assert ramp_err < 1e-4
-    assert steady_err < 1e-6  # the requirement is "well under 1e-3 rad"
-    assert steady_vel_err < 1e-4
-    assert plant.arm_collisions() == []
-
-
 def _ramp(
-    plant: MujocoPlant, accel: float, ticks: int = 350
+    plant: Plant, speed: np.ndarray, ticks: int, settle: int = 0, ramp_s: float = 0.2
 ) -> tuple[float, float, float, list[int]]:
-    """A setpoint accelerating every joint at ``accel`` rad/s^2 to 1 rad/s, then steady (the
-    arm touches nothing on the way): the worst position error in the ramp (and 50 ticks
-    after), the worst position and speed error once steady, and the physics steps of each
-    tick. Before it the arm holds 0.2 s: the cube, put back by the reset, comes to rest."""
+    """A setpoint accelerating each joint to its ``speed`` (rad/s) in ``ramp_s``, then steady
+    (the arm touches nothing on the way), after ``settle`` ticks holding still: the worst
+    position error in the ramp (and 50 ticks after), the worst position and speed error once
+    steady, and the physics steps of each tick (MuJoCo's own step counter; none for a plant
+    without one)."""
     q0 = np.array([0.0, -1.3, 1.0, -1.3, -1.57, 0.0])
     plant.reset(q0)
-    _hold(plant, q0, 100)
+    _hold(plant, q0, settle)
     q, qd = q0.copy(), np.zeros(6)
-    ramp_ticks = round(1.0 / accel / TICK)
+    accel = speed / ramp_s
+    ramp_ticks = round(ramp_s / TICK)
     ramp_err, steady_err, speed_err, steps = 0.0, 0.0, 0.0, []
-    timer = plant.data.timer[mujoco.mjtTimer.mjTIMER_STEP]
+    timer = (
+        plant.data.timer[mujoco.mjtTimer.mjTIMER_STEP] if isinstance(plant, MujocoPlant) else None
+    )
     for i in range(ticks):
-        qdd = np.full(6, accel) if i < ramp_ticks else ZERO
+        qdd = accel if i < ramp_ticks else ZERO
         q = q + qd * TICK + 0.5 * qdd * TICK**2
         qd = qd + qdd * TICK
-        before = int(timer.number)
+        before = 0 if timer is None else int(timer.number)
         plant.set_joint_target(q, qd, qdd)
         plant.step_tick()
-        steps.append(int(timer.number) - before)
+        if timer is not None:
+            steps.append(int(timer.number) - before)
         err = float(np.abs(plant.joint_positions() - q).max())
         if i < ramp_ticks + 50:
             ramp_err = max(ramp_err, err)
@@ -136,15 +115,27 @@ def _ramp(
     return ramp_err, steady_err, speed_err, steps
 
 
+def test_joints_track_a_ramp_setpoint_closely(plant: Plant) -> None:
+    assert isinstance(plant, Plant)
+    assert plant.tick_s == TICK
+    speed = np.array([1.0, 0.3, -0.4, 1.0, 0.8, 1.0])  # rad/s once up to speed
+    ramp_err, steady_err, steady_vel_err, _ = _ramp(plant, speed, 500)
+    assert ramp_err < 1e-4
+    assert steady_err < 1e-6  # the requirement is "well under 1e-3 rad"
+    assert steady_vel_err < 1e-4
+    assert plant.arm_collisions() == []
+
+
 def test_a_free_space_tick_is_one_physics_step_and_tracks_as_the_docstring_states(
     mujoco_plant: MujocoPlant, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    ramp_err, steady_err, speed_err, steps = _ramp(mujoco_plant, 5.0)
+    # 5 rad/s^2 to 1 rad/s; before it, 0.2 s holding: the cube, put back by the reset, rests
+    ramp_err, steady_err, speed_err, steps = _ramp(mujoco_plant, ONE_RAD_S, 350, settle=100)
     assert set(steps) == {1}  # touching nothing, fingers still: one step a tick
     assert ramp_err < 5e-5  # 4e-5 rad in a 5 rad/s^2 ramp (mujoco_plant's docstring)
     assert steady_err < 1e-9 and speed_err < 1e-7
     monkeypatch.setattr(mujoco_plant_module, "FREE_SPACE_STEP", False)
-    ramp_2, steady_2, speed_2, steps_2 = _ramp(mujoco_plant, 5.0)
+    ramp_2, steady_2, speed_2, steps_2 = _ramp(mujoco_plant, ONE_RAD_S, 350, settle=100)
     assert set(steps_2) == {2}
     assert ramp_2 < 2.5e-5 < ramp_err  # two steps a tick: half the ramp's error
     assert steady_2 < 1e-9 and speed_2 < 1e-7
