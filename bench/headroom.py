@@ -70,7 +70,9 @@ from typing import Any
 from _root import ROOT
 
 from rtde_emu.testing import BOOT_TIMEOUT_S, RobotDidNotStart, launch, stop_process
-from tests.support.rtde import request as _request  # one RTDE handshake helper for all
+from tests.support.rtde import packet as _packet  # one RTDE client's framing for all
+from tests.support.rtde import read_packets as _read_packets
+from tests.support.rtde import request as _request
 
 TICK_S = 0.002
 RTDE_PORT, REALTIME_PORT, DASHBOARD_PORT, CAMERA_PORT = 30004, 30003, 29999, 4242
@@ -97,6 +99,8 @@ MOVEL_LOOP = (
 
 
 def _subscribe(host: str) -> socket.socket:
+    """A protocol-2 connection with the probe's recipe set up, not started yet (see
+    :func:`_start_all`)."""
     sock = socket.create_connection((host, RTDE_PORT), timeout=5.0)
     sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
     if _request(sock, "V", struct.pack(">H", 2)) != b"\x01":
@@ -104,10 +108,29 @@ def _subscribe(host: str) -> socket.socket:
     reply = _request(sock, "O", struct.pack(">d", 500.0) + ",".join(RECIPE).encode())
     if reply[1:] != b"DOUBLE,VECTOR6D,VECTOR6D,INT32":
         raise RuntimeError(f"unexpected output types {reply!r}")
-    if _request(sock, "S") != b"\x01":
-        raise RuntimeError("start refused")
-    sock.setblocking(False)
     return sock
+
+
+def _start_all(socks: list[socket.socket], timeout: float = 30.0) -> list[bytes]:
+    """Start every stream at once, then take each start reply; what came after a reply (the
+    first data packages) is returned per socket. Started one by one, the first streams would
+    go unread while the others start: on a saturated machine (the fleet) each round trip
+    takes long, and a robot closes a client that reads nothing for 5 s (server/rtde.py)."""
+    for s in socks:
+        s.sendall(_packet("S"))
+    rest = []
+    for s in socks:
+        buf = bytearray()
+        for kind, body in _read_packets(s, buf, timeout):
+            if kind == ord("S"):
+                if body != b"\x01":
+                    raise RuntimeError("start refused")
+                break
+        else:
+            raise RuntimeError(f"no start reply in {timeout:g} s")
+        s.setblocking(False)
+        rest.append(bytes(buf))
+    return rest
 
 
 def realtime_priority() -> str:
@@ -131,10 +154,11 @@ def probe_main(spec: list[str], seconds: float, warmup: float, announce: bool = 
         for _ in range(int(n)):
             s = _subscribe(host)
             socks[s.fileno()] = (host, s)
+    first = _start_all([s for _h, s in socks.values()])
     ep = select.epoll()
     for fd in socks:
         ep.register(fd, select.EPOLLIN)
-    bufs = {fd: b"" for fd in socks}
+    bufs = dict(zip(socks, first, strict=True))
     arrivals: dict[int, list[float]] = {fd: [] for fd in socks}
     stamps: dict[int, list[float]] = {fd: [] for fd in socks}
     closed: set[int] = set()
