@@ -344,6 +344,7 @@ class MujocoPlant(PlantReadings):
         self._fin_speed = 0.0
         self._force = HANDE_FORCE_MIN_N
         self._gripper_set = False
+        self._gripper_args: tuple[float, float, float] | None = None  # the last target set
         self._quiet_ticks = 0
         self._asleep = False
         self._hold_input = True  # the inputs of the coming tick are a hold (no new command)
@@ -529,16 +530,21 @@ class MujocoPlant(PlantReadings):
         Raises:
             ValueError: an argument is not finite, or speed or force is negative.
         """
+        args = (width_m, speed_m_s, force_n)
+        if self._gripper_set and args == self._gripper_args:
+            return  # the same target again: the controller repeats it every tick
         width, speed, force = float(width_m), float(speed_m_s), float(force_n)
         if not all(math.isfinite(v) for v in (width, speed, force)) or speed < 0 or force < 0:
             raise ValueError(f"bad gripper target {width_m!r}, {speed_m_s!r}, {force_n!r}")
         goal = _clip((HANDE_STROKE_M - width) / 2.0, 0.0, _FINGER_CLOSURE_MAX)
-        if self._gripper_set and (goal, speed / 2.0, force) == (
+        same = self._gripper_set and (goal, speed / 2.0, force) == (
             self._fin_goal,
             self._fin_speed,
             self._force,
-        ):
-            return  # the same target again (the controller repeats it every tick)
+        )
+        self._gripper_args = args
+        if same:
+            return  # another width beyond the stroke: the same target
         self._gripper_set = True
         self._fin_goal = goal
         self._fin_speed = speed / 2.0

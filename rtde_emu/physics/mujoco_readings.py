@@ -77,26 +77,23 @@ class PlantReadings(ToolSensing):
 
     def _gripper_reading(self) -> GripperReading:
         qpos, qvel, force_a, _ctrl = self._state_views
-        q = [qpos.item(i) for i in self._fq]
-        v = [qvel.item(i) for i in self._fv]
-        f = [abs(force_a.item(i)) for i in self._fa]
+        (i0, i1), (j0, j1), (k0, k1) = self._fq, self._fv, self._fa
+        q0, q1 = qpos.item(i0), qpos.item(i1)
+        v = qvel.item(j0) + qvel.item(j1)
+        f0, f1 = abs(force_a.item(k0)), abs(force_a.item(k1))
         force, goal = self._force, self._fin_goal
         # the opening's rate, not each finger's: a held object swings both fingers together
         # when the arm accelerates, and the grip is no less firm for that
+        pushing = _BLOCKED_FORCE_FRACTION * force
         blocked = (
             force > 0.0
-            and abs(v[0] + v[1]) < _BLOCKED_SPEED_M_S
-            and any(
-                f[i] >= _BLOCKED_FORCE_FRACTION * force and abs(goal - q[i]) > _BLOCKED_SHORT_M
-                for i in (0, 1)
+            and abs(v) < _BLOCKED_SPEED_M_S
+            and (
+                (f0 >= pushing and abs(goal - q0) > _BLOCKED_SHORT_M)
+                or (f1 >= pushing and abs(goal - q1) > _BLOCKED_SHORT_M)
             )
         )
-        return GripperReading(
-            width_m=max(0.0, HANDE_STROKE_M - q[0] - q[1]),
-            velocity_m_s=-(v[0] + v[1]),
-            force_n=(f[0] + f[1]) / 2.0,
-            blocked=blocked,
-        )
+        return GripperReading(max(0.0, HANDE_STROKE_M - q0 - q1), -v, (f0 + f1) / 2.0, blocked)
 
     def arm_collisions(self) -> list[tuple[str, str]]:
         hit = self._cache.get("collisions")

@@ -34,8 +34,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -90,9 +89,9 @@ class PhysicsError(RuntimeError):
     """The physics cannot go on: bad model, bad timestep, or a MuJoCo warning during a tick."""
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class GripperReading:
-    """What the Hand-E fingers did during the last tick.
+class GripperReading(NamedTuple):
+    """What the Hand-E fingers did during the last tick (a named tuple: the plant makes one
+    every tick, and a tuple is made in a fraction of a frozen dataclass's time).
 
     Attributes:
         width_m: distance between the finger pads, 0 (closed) .. 0.050 m (open).

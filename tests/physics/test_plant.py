@@ -233,6 +233,19 @@ def test_empty_gripper_closes_at_the_commanded_speed_and_opens_to_50_mm(plant: P
     assert not g.blocked
 
 
+def test_the_same_gripper_target_after_a_reset_closes_the_fingers_again(plant: Plant) -> None:
+    # the controller sends its gripper target every tick; a reset opens the hand, and the
+    # target it sent before must act again when it comes again
+    plant.set_gripper_target(0.0, 0.15, 20.0)
+    _hold(plant, HOME, 250)
+    assert plant.gripper().width_m < 0.0005
+    plant.reset(HOME)
+    assert plant.gripper().width_m == pytest.approx(HANDE_STROKE_M)
+    plant.set_gripper_target(0.0, 0.15, 20.0)
+    _hold(plant, HOME, 250)
+    assert plant.gripper().width_m < 0.0005
+
+
 def _cube_poses() -> tuple[np.ndarray, np.ndarray]:
     """The open hand around the cube (fingertips 4 mm above the table), and 100 mm above."""
     x, y, _ = CUBE_XYZ
