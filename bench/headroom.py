@@ -553,6 +553,38 @@ def tick_costs(samples: int, rounds: int = 5) -> dict[str, float]:
     }
 
 
+def host_factor(steps: int = 500, rounds: int = 4) -> dict[str, float]:
+    """Context for targets 1, 4 and 8: what this machine does to a fixed piece of work that
+    runs on the emulator's 2 ms grid instead of back to back. The work is one MuJoCo step of
+    the built-in scene in free space (C code only, the same instructions every time), timed by
+    the thread's CPU time; ``steps`` back to back, then ``steps`` each followed by a 1.5 ms
+    sleep (as a tick is), ``rounds`` times in turn. On a machine whose caches, branch
+    predictors and clock survive a 1.5 ms sleep the ratio is near 1; a tick of the emulator
+    pays the same factor on its Python and its MuJoCo parts alike, and a fleet on a saturated
+    machine pays part of it (its ticks run back to back across processes)."""
+    import mujoco
+
+    from rtde_emu.physics.mujoco_plant import DEFAULT_SCENE, MujocoPlant
+
+    plant = MujocoPlant(DEFAULT_SCENE)
+    plant.reset(HOME)
+    m, d = plant.model, mujoco.MjData(plant.model)
+    mujoco.mj_copyData(d, m, plant.data)
+    cpu = time.thread_time_ns
+    b2b: list[float] = []
+    paced: list[float] = []
+    for _ in range(rounds):
+        for out, pause in ((b2b, 0.0), (paced, 0.0015)):
+            for _ in range(steps):
+                t = cpu()
+                mujoco.mj_step(m, d)
+                out.append((cpu() - t) / 1e3)
+                if pause:
+                    time.sleep(pause)
+    back, grid = statistics.median(b2b), statistics.median(paced)
+    return {"b2b": back, "paced": grid, "factor": grid / back}
+
+
 _REL = "pose_trans(p0, p[{}, {}, {}, 0, 0, 0])"  # relative to the pose where the program starts
 MOVE_PROGRAMS = {  # one motion command each, from the home pose at rest
     "movej": f"def m():\n  movej({AWAY}, a=1.4, v=1.05)\nend\n",
@@ -886,6 +918,9 @@ def summary(res: dict[str, Any]) -> list[SummaryRow]:
                 + f"; that tick's own CPU time {m[name]['worst_cpu']:.0f} us; the most CPU one"
                 f" tick took: {m[busiest]['cpu']:.0f} us ({busiest})")  # fmt: skip
 
+    row("host: a fixed MuJoCo step, paced on the 2 ms grid / back to back", "-", "host",
+        lambda h: (f"{h['factor']:.2f}x", None, f"{h['paced']:.1f} / {h['b2b']:.1f} us: what "
+                   "this machine adds to work that sleeps between ticks (context)"))  # fmt: skip
     row("tick during movel, median / p99 (target 1)", "<= 120 / 300 us", "tick", tick)
     row("N emulators, arms moving, 1 client each + unread 30003 (target 4)",
         "0 missed, robot:wall >= 0.999, <= 75 %", "fleet", fleet)  # fmt: skip
@@ -927,6 +962,11 @@ def main() -> None:
 
     print(f"rtde_emu real-time headroom, {time.strftime('%Y-%m-%d %H:%M')}, "
           f"{os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}", flush=True)  # fmt: skip
+    if only & {1, 4, 8}:
+        res["host"] = host_factor()
+        h = res["host"]
+        rows.append(Row("1,4,8", "host: a fixed MuJoCo step, paced / back to back (median)",
+                        f"{h['paced']:.1f} / {h['b2b']:.1f} us = {h['factor']:.2f}x", "-"))  # fmt: skip
     if 1 in only:
         t = tick_costs(5000)
         res["tick"] = t
