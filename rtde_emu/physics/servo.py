@@ -64,6 +64,7 @@ GRACE_S = 0.006
 
 _EPS = 1e-12
 _CONDITION_LIMIT = 1e8
+_CONDITION_LIMIT_SQ = _CONDITION_LIMIT * _CONDITION_LIMIT
 
 
 # The helpers below work on six-vectors every tick of a streaming motion: in Python floats
@@ -121,12 +122,23 @@ def _check_accel(what: str, a: float) -> None:
 
 def _joint_speeds(model: RobotModel, q: Vec, tcp: FloatVec, twist: Vec, what: str) -> Vec:
     j = jacobian(model, q, tcp)
-    # the condition number s_max / s_min, from the singular values (np.linalg.cond computes
-    # the same SVD and costs three times as much with its checks: this runs every tick)
-    sv = np.linalg.svd(j, compute_uv=False)
-    if not float(sv[0]) <= _CONDITION_LIMIT * float(sv[-1]):
-        raise MotionError(f"{what}: the robot is at a singularity")
-    qd = cast(Vec, np.linalg.solve(j, twist))
+    # The arm is at a singularity when the condition number s_max / s_min passes the limit.
+    # ||J||_F ||J^-1||_F bounds it from above (each Frobenius norm bounds its 2-norm), so
+    # where that product is within the limit the condition is met without the singular
+    # values: an inverse and two dot products cost about half an SVD and a solve, and this
+    # runs every tick of a speedl (the first one with cold caches: an SVD took ~130 us there).
+    # Elsewhere (near a singularity, J not invertible, not finite) the SVD decides, as the
+    # condition's definition does. The joint speeds are J^-1 times the twist: within a unit
+    # in the last place of np.linalg.solve's.
+    try:
+        inv: Vec | None = cast(Vec, np.linalg.inv(j))
+    except np.linalg.LinAlgError:
+        inv = None
+    if inv is None or not float(np.vdot(j, j)) * float(np.vdot(inv, inv)) <= _CONDITION_LIMIT_SQ:
+        sv = np.linalg.svd(j, compute_uv=False)
+        if not float(sv[0]) <= _CONDITION_LIMIT * float(sv[-1]):
+            raise MotionError(f"{what}: the robot is at a singularity")
+    qd = cast(Vec, inv @ twist if inv is not None else np.linalg.solve(j, twist))
     over = [abs(v) / m for v, m in zip(qd.tolist(), model.qd_max, strict=True)]
     if max(over) > 1.0 + 1e-9:
         k = over.index(max(over))

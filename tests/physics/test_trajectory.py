@@ -423,3 +423,29 @@ def test_a_streamed_target_needs_six_finite_values(bad: list[object]) -> None:
         SpeedJointMotion(np.zeros(6), np.zeros(6)).command(bad, 1.0)  # type: ignore[arg-type]
     # six finite values, nested as a 2 x 3 table, are six values
     ServoJointMotion(np.zeros(6), np.zeros(6)).command([[0.1] * 3] * 2, 0.002, 0.1, 300)  # type: ignore[arg-type]
+
+
+# wrist 2 near zero: the condition number grows as 1 / wrist 2 (1.2e-7: 8.8e7, within the limit
+# while the cheap bound is not, so the singular values decide)
+@pytest.mark.parametrize("wrist2", [0.0, 1e-12, 1e-9, 1e-8, 1e-7, 1.2e-7, 1e-6, 1e-3, 0.3])
+def test_speedl_refuses_exactly_where_the_jacobians_condition_number_passes_1e8(
+    wrist2: float,
+) -> None:
+    # speedl's singularity test is the condition number s_max / s_min against 1e8; a cheaper
+    # bound decides most ticks, and the ones it cannot decide must come out the same
+    from rtde_emu.physics.kinematics import jacobian
+    from rtde_emu.physics.servo import SpeedLinearMotion
+
+    q = np.array([0.2, -1.3, 1.5, -1.6, wrist2, 0.4])
+    tcp = (0.0, 0.0, 0.15, 0.0, 0.0, 0.0)
+    sv = np.linalg.svd(jacobian(UR3E, q, tcp), compute_uv=False)
+    singular = not sv[0] <= 1e8 * sv[-1]
+    motion = SpeedLinearMotion(q, np.zeros(6), tcp=tcp, model=UR3E)
+    motion.command([0.0, 0.0, 0.05, 0.0, 0.0, 0.0], 0.5)
+    if singular:
+        with pytest.raises(MotionError, match="speedl: the robot is at a singularity"):
+            motion.step()
+    else:
+        _q, qd, _qdd = motion.step()
+        twist = jacobian(UR3E, q, tcp) @ qd
+        assert twist[2] > 0.0 and np.allclose(twist, [0, 0, twist[2], 0, 0, 0], atol=1e-9)
