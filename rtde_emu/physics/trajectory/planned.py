@@ -553,24 +553,30 @@ class HermiteSpan:
     def __init__(self, s_a: float, s_b: float, q_a: Vec, dq_a: Vec, q_b: Vec, dq_b: Vec) -> None:
         self.s_a, self.s_b, self.q_b, self.dq_b = s_a, s_b, q_b, dq_b
         w = s_b - s_a
-        m_a, m_b = w * dq_a, w * dq_b
-        c2 = 3.0 * (q_b - q_a) - 2.0 * m_a - m_b
-        c3 = 2.0 * (q_a - q_b) + m_a + m_b
-        # per joint, in floats (a tick evaluates it: six joints in floats cost a third of
-        # the seven numpy operations on six-vectors): q's four and dq/ds's three coefficients
-        self._rows = list(
-            zip(
-                *(v.tolist() for v in (q_a, m_a, c2, c3, m_a / w, (2.0 / w) * c2, (3.0 / w) * c3)),
-                strict=True,
-            )
-        )
+        two_w, three_w = 2.0 / w, 3.0 / w
+        # per joint, in floats (a tick makes a span and evaluates it: six joints in floats cost a
+        # fraction of the numpy operations on six-vectors, with the same operations in the same
+        # order, so the same bits): q's four and dq/ds's three coefficients
+        rows = []
+        for qa, da, qb, db in zip(
+            q_a.tolist(), dq_a.tolist(), q_b.tolist(), dq_b.tolist(), strict=True
+        ):
+            m_a, m_b = w * da, w * db
+            c2 = 3.0 * (qb - qa) - 2.0 * m_a - m_b
+            c3 = 2.0 * (qa - qb) + m_a + m_b
+            rows.append((qa, m_a, c2, c3, m_a / w, two_w * c2, three_w * c3))
+        self._rows = rows
 
-    def at(self, s: float) -> tuple[Vec, Vec]:
-        """``q(s)`` and ``dq/ds`` on the curve."""
+    def _lists(self, s: float) -> tuple[list[float], list[float]]:
         u = (s - self.s_a) / (self.s_b - self.s_a)
         rows = self._rows
         q = [c0 + u * (c1 + u * (c2 + u * c3)) for c0, c1, c2, c3, _, _, _ in rows]
         dq = [d1 + u * (d2 + u * d3) for _, _, _, _, d1, d2, d3 in rows]
+        return q, dq
+
+    def at(self, s: float) -> tuple[Vec, Vec]:
+        """``q(s)`` and ``dq/ds`` on the curve."""
+        q, dq = self._lists(s)
         return np.array(q), np.array(dq)
 
     def miss(self, middle: tuple[Vec, Vec] | None, dq_tolerance: float) -> float:
@@ -580,10 +586,12 @@ class HermiteSpan:
         solve there (None) it misses by infinity."""
         if middle is None:
             return math.inf
-        q_m, dq_m = self.at(0.5 * (self.s_a + self.s_b))
+        q_m, dq_m = self._lists(0.5 * (self.s_a + self.s_b))
+        q_x: list[float] = middle[0].tolist()
+        dq_x: list[float] = middle[1].tolist()
         return max(
-            float(np.max(np.abs(q_m - middle[0]))) / SPAN_Q_TOLERANCE,
-            float(np.max(np.abs(dq_m - middle[1]))) / dq_tolerance,
+            max(abs(a - b) for a, b in zip(q_m, q_x, strict=True)) / SPAN_Q_TOLERANCE,
+            max(abs(a - b) for a, b in zip(dq_m, dq_x, strict=True)) / dq_tolerance,
         )
 
 
