@@ -133,20 +133,35 @@ class BlendHandle:
 
 BLEND_LEAD_S = 0.02
 """How long before the arm enters a blend zone a blended move planned off the tick returns
-(controller/planning.py): the next move, planned off the tick too, is then ready by the time
-its blend begins, and the path is the one planned in the call (a plan takes a few
-milliseconds: ``bench/headroom.py --only 8``). A real controller, too, plans the next
-waypoint before the arm reaches the blend and runs the program ahead of the arm there; its
-exact lead is not documented, so this is the emulator's choice. A move without a blend radius
-returns when it ends, as ever, and without a planner (tests stepping the controller) a blended
-move returns at the blend's entry, with no lead."""
+at least (controller/planning.py): the next move, planned off the tick too, is then ready by
+the time its blend begins, and the path is the one planned in the call (a plan takes a few
+milliseconds on an idle machine: ``bench/headroom.py --only 8``). A real controller, too,
+plans the next waypoint before the arm reaches the blend and runs the program ahead of the
+arm there; its exact lead is not documented, so this is the emulator's choice. A move without
+a blend radius returns when it ends, as ever, and without a planner (tests stepping the
+controller) a blended move returns at the blend's entry, with no lead."""
+
+PLAN_LEAD_FACTOR = 2.0
+MAX_BLEND_LEAD_S = 0.3
+
+
+def blend_lead(plan_s: float) -> float:
+    """The lead of a blended move's handle: :data:`BLEND_LEAD_S` plus ``PLAN_LEAD_FACTOR``
+    times how long the recent plans took (``ArmSetpoint.plan_s``, robot seconds), at most
+    :data:`MAX_BLEND_LEAD_S`. On a loaded machine a plan can take longer than the fixed lead
+    (its IK checks run at the pace the machine gives the planner thread): the next segment
+    then came after its blend should have begun, the blend started late or, once the arm had
+    reached the waypoint, not at all (the arm stopped at a corner the program blends). With
+    the lead following the plans, the program runs that much further ahead of the arm, as a
+    controller's look-ahead does, and the path stays the one planned in the call."""
+    return min(BLEND_LEAD_S + PLAN_LEAD_FACTOR * plan_s, MAX_BLEND_LEAD_S)
 
 
 class PlannedBlendHandle:
     """Handle of a blended move planned off the tick (controller/planning.py): the first of a
     sequence (``first``: the plan is the sequence, the slot holds it meanwhile) or a segment
     appended to the running one (``pending``). Not done while planned; then done
-    :data:`BLEND_LEAD_S` of the sequence's time before the arm enters its blend zone (at its
+    :func:`blend_lead` of the sequence's time before the arm enters its blend zone (at its
     end when ``r`` is 0). A plan that failed raises its runtime error here, at the call."""
 
     __slots__ = ("_arm", "_plan", "_pending", "_r")
@@ -184,7 +199,7 @@ class PlannedBlendHandle:
         if seq is None or cur is not seq or index is None:
             return True  # replaced (a stop, another move), or dropped with its sequence
         assert isinstance(seq, SequenceMotion)
-        lead = BLEND_LEAD_S if self._r > 0.0 else 0.0
+        lead = blend_lead(self._arm.plan_s) if self._r > 0.0 else 0.0
         return seq.elapsed >= seq.blend_entry_time(index, self._r) - lead
 
 

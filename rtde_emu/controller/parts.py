@@ -41,6 +41,9 @@ from rtde_emu.state import TICK_S, MessageKind, RobotMessage, RobotState, Runtim
 ZERO6 = np.zeros(6)
 ZERO6.setflags(write=False)  # shared by every hold: nobody may write into it
 
+PLAN_TIME_DECAY = 0.8
+"""What a plan's duration still counts in :attr:`ArmSetpoint.plan_s` once the next one is
+ready: a slower machine is followed at once, a faster one within a few plans."""
 RETIRED_MAX = 64  # programs kept for take_retired() when nobody takes them
 MESSAGE_BACKLOG = 1000
 
@@ -60,6 +63,7 @@ class ArmSetpoint:
         "jumped",
         "pending_append",
         "pending_zones",
+        "plan_s",
     )
 
     def __init__(
@@ -84,6 +88,10 @@ class ArmSetpoint:
         self.pending_append: PendingAppend | None = None
         # the knots of tool-space blends being made off the tick: (sequence, segment, plan)
         self.pending_zones: list[tuple[SequenceMotion, int, PlannedMotion]] = []
+        # how long the plans made off the tick take on this machine, in robot seconds: the
+        # longest of the recent ones (each older one counts PLAN_TIME_DECAY less); a blended
+        # move's handle returns earlier by as much (controller/handles.py, blend_lead)
+        self.plan_s = 0.0
 
     def begin_stop(self, decel: float) -> None:
         """Replace the motion by a stop at ``decel`` rad/s^2 from the current setpoint."""
@@ -131,6 +139,7 @@ class ArmSetpoint:
             if not motion.poll():
                 self._hold(plant, force_sets_target)  # planned off the tick (planning.py)
                 return None
+            self._took(motion)
             if motion.error is not None:
                 self.motion = None
                 self._hold(plant, force_sets_target)
@@ -169,6 +178,7 @@ class ArmSetpoint:
         if self.motion is seq and not seq.stopping:
             if not pending.plan.poll():
                 return
+            self._took(pending.plan)
             if pending.plan.error is None:
                 pending.index = seq.attach(pending.plan.planned)  # type: ignore[arg-type]
                 self.plan_zone(seq, pending.index, pending.planner)
@@ -198,9 +208,15 @@ class ArmSetpoint:
                 continue
             if not plan.poll():
                 waiting.append((seq, index, plan))
-            elif plan.error is None:
+                continue
+            self._took(plan)
+            if plan.error is None:
                 seq.add_zone(index, plan.planned)  # type: ignore[arg-type]
         self.pending_zones = waiting
+
+    def _took(self, plan: PlannedMotion) -> None:
+        """A plan made off the tick is ready: how long it took goes into :attr:`plan_s`."""
+        self.plan_s = max(self.plan_s * PLAN_TIME_DECAY, plan.ticks * TICK_S)
 
     def finish_append(self) -> None:
         """Wait for the segment being planned and attach it now (a second blended move comes

@@ -20,12 +20,15 @@ running sequence (physics/blend.py): the tick only admits it (the overlapping-bl
 planner plans it (:class:`PendingAppend`), and the first tick after the plan is ready attaches
 it, where it starts at once or where its blend begins if that is later. Meanwhile the arm goes
 on along the sequence. A blended move planned so returns a little before the arm enters its
-blend zone (``handles.BLEND_LEAD_S``), so that the next move is planned by the time the blend
-begins: the path is then the one planned in the call. A plan later than that starts the blend
-late (a shorter blend, within the same zone); one that comes after the arm has reached the last
-waypoint makes the arm wait there at rest, and the segment starts from it: what a controller
-does when the next waypoint comes too late. Before, the whole planning ran in the tick:
-5-25 ms, that tick late for every client.
+blend zone, so that the next move is planned by the time the blend begins: the path is then
+the one planned in the call. How early (``handles.blend_lead``): 20 ms plus twice as long as
+the recent plans took (counted in ticks, :attr:`PlannedMotion.ticks`), at most 0.3 s, so that
+on a loaded machine, where a plan takes longer, the program runs further ahead of the arm
+rather than the arm stopping at a corner the program blends. A plan later than that starts
+the blend late (a shorter blend, within the same zone); one that comes after the arm has
+reached the last waypoint makes the arm wait there at rest, and the segment starts from it:
+what a controller does when the next waypoint comes too late. Before, the whole planning ran
+in the tick: 5-25 ms, that tick late for every client.
 
 A plan that fails is answered as the synchronous call answers it: a tool-space move the arm
 cannot make ends in a protective stop (``PlanRefusal.PROTECTIVE_STOP``), a movec it cannot make is
@@ -61,13 +64,14 @@ class PlanRefusal(enum.Enum):
 class PlannedMotion:
     """The motion slot's occupant while a plan is being made off the tick."""
 
-    __slots__ = ("_future", "refusal", "error", "planned")
+    __slots__ = ("_future", "refusal", "error", "planned", "ticks")
 
     def __init__(self, future: Future[Any], refusal: PlanRefusal) -> None:
         self._future = future
         self.refusal = refusal
         self.error: str | None = None  # the plan's MotionError / ValueError text, once failed
         self.planned: object | None = None  # the motion, once ready
+        self.ticks = 0  # the ticks that found it not ready (one poll a tick): how long it took
 
     def wait(self) -> None:
         """Block until the plan has come back (its result is read by :meth:`poll`); from the
@@ -79,6 +83,7 @@ class PlannedMotion:
         if self.planned is not None or self.error is not None:
             return True
         if not self._future.done():
+            self.ticks += 1
             return False
         try:
             self.planned = self._future.result()

@@ -286,7 +286,7 @@ class ScriptApi:
         return self._start(motion)
 
     # ---- blends: URScript issues one move at a time; a move with r > 0 returns when the arm
-    # enters its blend zone (with a planner: handles.BLEND_LEAD_S before), and the next move
+    # enters its blend zone (with a planner: handles.blend_lead before), and the next move
     # is appended to the running sequence there (planned off the tick: controller/planning.py)
     def _blending(self) -> bool:
         m = self._c.arm.motion

@@ -256,6 +256,39 @@ def test_blended_moves_are_planned_off_the_tick_and_the_arm_goes_on_meanwhile() 
     assert np.array_equal(np.array(got[b : b + n]), np.array(offline[:n]))
 
 
+def test_on_a_machine_where_plans_take_long_the_blends_still_begin_where_planned() -> None:
+    # every plan takes 15 ticks (30 ms, longer than the 20 ms a blended move returns before
+    # its blend on an idle machine): the handles return earlier by twice what the plans took,
+    # so each next segment is ready when its blend begins and the setpoints are still those of
+    # the whole sequence planned at once; with the fixed lead the second blend began late
+    c0 = _controller()
+    rest = c0.snapshot().target_q
+    x, y, z, rx, ry, rz = c0.snapshot().target_TCP_pose
+    corners = [(x + 0.05, y, z), (x + 0.05, y + 0.05, z), (x, y + 0.05, z), (x, y, z)]
+    radii = [0.02, 0.02, 0.02, 0.0]
+    text = "def b():\n"
+    for (px, py, pz), r in zip(corners, radii, strict=True):
+        text += (
+            f"  movel(p[{px!r}, {py!r}, {pz!r}, {rx!r}, {ry!r}, {rz!r}], a=1.2, v=0.25, r={r})\n"
+        )
+    text += "end\n"
+    planner = HeldPlanner()
+    c = _controller(planner)
+    c.load_script(text)
+    got = [s.target_q for s in _run_planning_after(c, planner, 15, 1500)]
+    assert c.snapshot().runtime_state is RuntimeState.STOPPED
+
+    specs = [
+        MoveSpec(kind="movel", target=(*p, rx, ry, rz), is_pose=True, a=1.2, v=0.25, t=0.0, r=r)
+        for p, r in zip(corners, radii, strict=True)
+    ]
+    whole = plan_sequence(c.model, rest, specs, tcp=c.arm.tcp)
+    b = _first_moving(got, rest)
+    n = 1500 - b - 1
+    offline = [tuple(whole.step(TICK_S)[0].tolist()) for _ in range(n)]
+    assert np.array_equal(np.array(got[b : b + n]), np.array(offline))
+
+
 def test_a_blended_segment_planned_after_the_arm_arrived_starts_from_rest_at_its_waypoint() -> None:
     # the next segment's plan comes only after the arm reached the waypoint: the sequence
     # waits there at rest (not done, the program waits at the call), then goes on
