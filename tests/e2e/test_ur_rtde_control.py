@@ -104,7 +104,12 @@ def test_speed_servo_and_stops(rtde: tuple[object, object]) -> None:
     c, r = rtde
     _settle(r)
     assert c.speedJ([0.2, 0, 0, 0, 0, 0], 0.5, 0.0)  # type: ignore[attr-defined]
-    time.sleep(0.8)
+    # 0.4 s of ramp at 0.5 rad/s^2 once the command has reached the control script: waited for
+    # (on a loaded machine the command can take longer than the ramp), then held
+    deadline = time.monotonic() + 10.0
+    while r.getActualQd()[0] < 0.19 and time.monotonic() < deadline:  # type: ignore[attr-defined]
+        time.sleep(0.02)
+    time.sleep(0.2)
     assert r.getActualQd()[0] == pytest.approx(0.2, abs=0.02)  # type: ignore[attr-defined]
     c.speedStop(5.0)  # type: ignore[attr-defined]
     _settle(r)
