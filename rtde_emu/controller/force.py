@@ -63,7 +63,7 @@ import numpy as np
 from rtde_emu.controller.parts import RobotCore
 from rtde_emu.geometry import rotvec_of, rotvec_to_rows
 from rtde_emu.physics import kinematics as kin
-from rtde_emu.state import TICK_S, Vec6
+from rtde_emu.state import TICK_S, ZERO6, Vec6
 
 __all__ = ["FORCE_LIMIT_N", "ForceControl"]
 
@@ -159,7 +159,7 @@ class ForceControl:
         self.mode: _Mode | None = None
         self.damping = 0.005
         self.gain_scaling = 1.0
-        self._zero: Vec6 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # what zero_ftsensor took away
+        self._zero: Vec6 = ZERO6  # what zero_ftsensor took away
         self._zeroed = False  # zero is not all zeros (a Python flag: checked every tick)
         self._torque: tuple[np.ndarray, bool] | None = None  # commanded for this tick
         self.torque_active = False

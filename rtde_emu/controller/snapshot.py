@@ -29,14 +29,14 @@ from rtde_emu.physics import kinematics as kin
 from rtde_emu.physics.robots import RobotModel
 from rtde_emu.state import (
     TICK_S,
+    ZERO3,
+    ZERO6,
     JointMode,
     RobotMode,
     RobotState,
     RobotStatusBit,
+    Vec6,
 )
-
-Vec6 = tuple[float, float, float, float, float, float]
-ZERO3 = (0.0, 0.0, 0.0)
 
 # Rough joint torque constants (Nm per A at the joint output) used to report currents from
 # MuJoCo torques. UR publishes no figures; these give currents of the size a UR3e reports.
@@ -55,7 +55,6 @@ def torque_per_amp(torque_max: tuple[float, ...]) -> tuple[float, ...]:
 
 _CACHE_LIMIT = 64
 
-ZERO6: Vec6 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 _base_wrench_memo: tuple[object, Vec6] = (None, ZERO6)
 
 

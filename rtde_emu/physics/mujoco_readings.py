@@ -21,10 +21,9 @@ from numpy.typing import NDArray
 from rtde_emu.physics.mujoco_lookup import _FINGER, _OBJECT, _ROBOT
 from rtde_emu.physics.mujoco_sensing import ToolSensing, Vector
 from rtde_emu.physics.plant import HANDE_STROKE_M, GripperReading
+from rtde_emu.state import Vec6
 
-__all__ = ["PlantReadings", "Vec6"]
-
-Vec6 = tuple[float, float, float, float, float, float]
+__all__ = ["PlantReadings"]
 
 _BLOCKED_FORCE_FRACTION = 0.9  # of the force limit
 _BLOCKED_SPEED_M_S = 0.005  # a finger slower than this has stopped

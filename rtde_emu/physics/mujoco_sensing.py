@@ -23,15 +23,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rtde_emu.physics.mujoco_lookup import _site
+from rtde_emu.state import ZERO6, Vec6
 
-__all__ = ["ToolGravity", "ToolSensing", "Vector", "Wrench"]
+__all__ = ["ToolGravity", "ToolSensing", "Vector"]
 
 Vector = NDArray[np.float64]
 Floats3 = list[float]
 # the flange sensor's inputs in floats (MujocoPlant.tool_gravity_floats)
 ToolGravity = tuple[float, Floats3, Floats3, Floats3, tuple[Floats3, Floats3, Floats3], Floats3]
-Wrench = tuple[float, float, float, float, float, float]
-_ZERO_WRENCH: Wrench = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 class ToolSensing:
@@ -90,7 +89,7 @@ class ToolSensing:
         self._cache["wrench"] = (self._generation, wrench.copy())
         return wrench
 
-    def tcp_wrench_floats(self) -> Wrench:
+    def tcp_wrench_floats(self) -> Vec6:
         """:meth:`tcp_wrench` as six floats, for the flange sensor's model, which runs every
         tick: no contact and no push (an arm in free space) is zero without a look at the
         contacts."""
@@ -98,7 +97,7 @@ class ToolSensing:
         if hit is not None and hit[0] == self._generation:
             return hit[1]  # type: ignore[return-value]
         if self._push is None and self._d.ncon == 0:
-            value: Wrench = _ZERO_WRENCH
+            value: Vec6 = ZERO6
         else:
             w0, w1, w2, w3, w4, w5 = self.tcp_wrench().tolist()
             value = (w0, w1, w2, w3, w4, w5)

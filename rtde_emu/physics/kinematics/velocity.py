@@ -21,8 +21,8 @@ from rtde_emu.geometry import FloatVec, rotvec_of
 from rtde_emu.physics.kinematics.fk import fk_frames, is_ur_type, per_model, ur_frames
 from rtde_emu.physics.kinematics.poses import rotvec_to_matrix
 from rtde_emu.physics.robots import RobotModel
+from rtde_emu.state import Vec6
 
-Vec6 = tuple[float, float, float, float, float, float]
 _IDENTITY = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 _UNIT_SPEEDS = tuple(tuple(float(i == j) for j in range(6)) for i in range(6))
 
