@@ -214,6 +214,32 @@ def _run_planning_after(c: Controller, planner: HeldPlanner, ticks: int, total: 
     return out
 
 
+def _corners(
+    c: Controller, offsets: list[tuple[float, float]], radii: list[float], *, say: bool = False
+) -> tuple[str, list[MoveSpec]]:
+    """A program of movels from ``c``'s TCP at rest through the corners ``offsets`` (x, y in
+    metres from it) blended with ``radii`` (with ``say``, a textmsg after each move), and the
+    same moves as :class:`MoveSpec` for ``plan_sequence``."""
+    x, y, z, rx, ry, rz = c.snapshot().target_TCP_pose
+    text, specs = "def b():\n", []
+    for (dx, dy), r in zip(offsets, radii, strict=True):
+        px, py = x + dx, y + dy
+        text += f"  movel(p[{px!r}, {py!r}, {z!r}, {rx!r}, {ry!r}, {rz!r}], a=1.2, v=0.25, r={r})\n"
+        if say:
+            text += f'  textmsg("at {px:.3f} {py:.3f}")\n'
+        target = (px, py, z, rx, ry, rz)
+        specs.append(MoveSpec(kind="movel", target=target, is_pose=True, a=1.2, v=0.25, t=0.0, r=r))
+    return text + "end\n", specs
+
+
+def _planned_at_once(
+    c: Controller, rest: tuple[float, ...], specs: list[MoveSpec], n: int
+) -> np.ndarray:
+    """The first ``n`` setpoints of the whole sequence planned at once from ``rest``."""
+    whole = plan_sequence(c.model, rest, specs, tcp=c.arm.tcp)
+    return np.array([tuple(whole.step(TICK_S)[0].tolist()) for _ in range(n)])
+
+
 def test_blended_moves_are_planned_off_the_tick_and_the_arm_goes_on_meanwhile() -> None:
     # each blended move is planned off the tick (the first as a lone move: the arm holds;
     # the next ones while the arm goes on along the sequence, asked for a little before the
@@ -222,16 +248,7 @@ def test_blended_moves_are_planned_off_the_tick_and_the_arm_goes_on_meanwhile() 
     # arm starts, and the program says the same as with the planning in the call
     c0 = _controller()
     rest = c0.snapshot().target_q
-    x, y, z, rx, ry, rz = c0.snapshot().target_TCP_pose
-    corners = [(x + 0.05, y, z), (x + 0.05, y + 0.05, z), (x, y, z)]
-    radii = [0.02, 0.02, 0.0]
-    text = "def b():\n"
-    for (px, py, pz), r in zip(corners, radii, strict=True):
-        text += (
-            f"  movel(p[{px!r}, {py!r}, {pz!r}, {rx!r}, {ry!r}, {rz!r}], a=1.2, v=0.25, r={r})\n"
-        )
-        text += f'  textmsg("at {px:.3f} {py:.3f}")\n'
-    text += "end\n"
+    text, specs = _corners(c0, [(0.05, 0.0), (0.05, 0.05), (0.0, 0.0)], [0.02, 0.02, 0.0], say=True)
     c0.load_script(text)
     c0.run_for(2.4)
     said = messages(c0)
@@ -244,16 +261,10 @@ def test_blended_moves_are_planned_off_the_tick_and_the_arm_goes_on_meanwhile() 
     assert messages(c) == said
     assert c.snapshot().runtime_state is RuntimeState.STOPPED
 
-    specs = [
-        MoveSpec(kind="movel", target=(*p, rx, ry, rz), is_pose=True, a=1.2, v=0.25, t=0.0, r=r)
-        for p, r in zip(corners, radii, strict=True)
-    ]
-    whole = plan_sequence(c.model, rest, specs, tcp=c.arm.tcp)
-    offline = [tuple(whole.step(TICK_S)[0].tolist()) for _ in range(1100)]
     b = _first_moving(got, rest)
     assert b > 0  # the first move waited for its plan
     n = min(1100, 1200 - b) - 1
-    assert np.array_equal(np.array(got[b : b + n]), np.array(offline[:n]))
+    assert np.array_equal(np.array(got[b : b + n]), _planned_at_once(c, rest, specs, n))
 
 
 def test_on_a_machine_where_plans_take_long_the_blends_still_begin_where_planned() -> None:
@@ -261,32 +272,19 @@ def test_on_a_machine_where_plans_take_long_the_blends_still_begin_where_planned
     # its blend on an idle machine): the handles return earlier by twice what the plans took,
     # so each next segment is ready when its blend begins and the setpoints are still those of
     # the whole sequence planned at once; with the fixed lead the second blend began late
-    c0 = _controller()
-    rest = c0.snapshot().target_q
-    x, y, z, rx, ry, rz = c0.snapshot().target_TCP_pose
-    corners = [(x + 0.05, y, z), (x + 0.05, y + 0.05, z), (x, y + 0.05, z), (x, y, z)]
-    radii = [0.02, 0.02, 0.02, 0.0]
-    text = "def b():\n"
-    for (px, py, pz), r in zip(corners, radii, strict=True):
-        text += (
-            f"  movel(p[{px!r}, {py!r}, {pz!r}, {rx!r}, {ry!r}, {rz!r}], a=1.2, v=0.25, r={r})\n"
-        )
-    text += "end\n"
     planner = HeldPlanner()
     c = _controller(planner)
+    rest = c.snapshot().target_q
+    text, specs = _corners(
+        c, [(0.05, 0.0), (0.05, 0.05), (0.0, 0.05), (0.0, 0.0)], [0.02, 0.02, 0.02, 0.0]
+    )
     c.load_script(text)
     got = [s.target_q for s in _run_planning_after(c, planner, 15, 1500)]
     assert c.snapshot().runtime_state is RuntimeState.STOPPED
 
-    specs = [
-        MoveSpec(kind="movel", target=(*p, rx, ry, rz), is_pose=True, a=1.2, v=0.25, t=0.0, r=r)
-        for p, r in zip(corners, radii, strict=True)
-    ]
-    whole = plan_sequence(c.model, rest, specs, tcp=c.arm.tcp)
     b = _first_moving(got, rest)
     n = 1500 - b - 1
-    offline = [tuple(whole.step(TICK_S)[0].tolist()) for _ in range(n)]
-    assert np.array_equal(np.array(got[b : b + n]), np.array(offline))
+    assert np.array_equal(np.array(got[b : b + n]), _planned_at_once(c, rest, specs, n))
 
 
 def test_a_blended_segment_planned_after_the_arm_arrived_starts_from_rest_at_its_waypoint() -> None:
